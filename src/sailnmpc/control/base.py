@@ -1,0 +1,93 @@
+"""Small typed interfaces shared by the loop, the guidance and every controller.
+
+The simulation loop (:func:`sailnmpc.sim.loop.simulate`) calls, at every control sample::
+
+    wind = wind_model.at(t)                      -> WindSample
+    ref = reference(t, state, wind)              -> Reference
+    cmd = controller(t, state, ref, wind)        -> Command
+
+Every controller (open-loop, PID, linear MPC, NMPC) satisfies :class:`Controller`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WindSample:
+    """True wind at one instant: speed (m/s) and the direction it blows *from*
+    (rad, clockwise from north, meteorological convention)."""
+
+    speed_mps: float
+    from_rad: float
+
+
+@dataclass(frozen=True)
+class Reference:
+    """What the controller should achieve at this sample.
+
+    ``u_mps`` is the desired surge speed u_d, ``psi_rad`` the desired heading psi_d
+    (rad, clockwise from north; any branch, controllers wrap the error). The remaining fields
+    are filled by trajectory guidance (paper Section 4) and logged; they are NaN otherwise.
+    ``mode`` is 0 for set-points, 1 for LOS, 2 for the upwind zigzag; ``tack`` is the zigzag
+    side sigma (+1 / -1, 0 outside zigzag).
+    """
+
+    u_mps: float
+    psi_rad: float
+    x_d_m: float = math.nan
+    y_d_m: float = math.nan
+    x_e_m: float = math.nan
+    y_e_m: float = math.nan
+    mode: int = 0
+    tack: int = 0
+
+
+@dataclass(frozen=True)
+class Command:
+    """Actuator-rate command for one sample plus solver diagnostics.
+
+    ``rates_radps`` is ``[omega_s, omega_r]`` (rad/s), held over the sample (zero-order hold).
+    ``status`` is ``"ok"`` on success, otherwise a short word (``"fallback"``, ``"maxiter"``...).
+    """
+
+    rates_radps: np.ndarray
+    status: str = "ok"
+    solve_time_s: float = 0.0
+    iterations: int = 0
+    cost: float = math.nan
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """A feedback law from the measured state to actuator rates."""
+
+    def reset(self) -> None:
+        """Forget all internal state (warm starts, integrators) before a new run."""
+
+    def __call__(
+        self, t: float, state: np.ndarray, ref: Reference, wind: WindSample
+    ) -> Command:
+        """Return the command for the sample starting at ``t`` (s) from the 10-entry state."""
+
+
+@runtime_checkable
+class ReferenceSource(Protocol):
+    """Set-point schedule or trajectory guidance."""
+
+    def reset(self) -> None:
+        """Forget internal state (zigzag latch, tack side...)."""
+
+    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+        """Return the reference for the sample starting at ``t``."""
+
+
+def rate_towards(target: float, current: float, rate_max: float, dt: float) -> float:
+    """Rate (rad/s) that moves ``current`` to ``target`` within one sample, limited to
+    ``+-rate_max``: how angle-commanding controllers (open loop, PID) drive the actuators."""
+    return float(np.clip((target - current) / dt, -rate_max, rate_max))

@@ -1,0 +1,265 @@
+"""The 4-DOF sailboat dynamics, written once (paper Eq. 1-3 and Appendix A; spec section 2).
+
+The right-hand side is written over a tiny math namespace (:class:`NumpyMath` or
+:class:`CasadiMath`), so the *same* Python expression is evaluated numerically (floats or
+NumPy arrays, used by tests and analysis) and symbolically (CasADi ``SX``, used by the plant's
+compiled integrator and by the MPC/NMPC prediction models).
+
+State layout (simulation state, 10 entries; spec section 1.1)::
+
+    [u, v, p, r, phi, psi, x, y, delta_s, delta_r]
+
+with units m/s, m/s, rad/s, rad/s, rad, rad, m, m, rad, rad. The controller state of the
+paper (8 entries) drops the position: ``[u, v, p, r, phi, psi, delta_s, delta_r]``.
+The input is the actuator rate vector ``[omega_s, omega_r]`` in rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from sailnmpc.model.params import BoatParams
+
+
+class S(IntEnum):
+    """Indices of the 10-entry simulation state."""
+
+    U = 0
+    V = 1
+    P = 2
+    R = 3
+    PHI = 4
+    PSI = 5
+    X = 6
+    Y = 7
+    DS = 8
+    DR = 9
+
+
+#: indices of the 8-entry NMPC state inside the simulation state (paper Section 3.2)
+CONTROL_STATE = (S.U, S.V, S.P, S.R, S.PHI, S.PSI, S.DS, S.DR)
+STATE_NAMES = ("u", "v", "p", "r", "phi", "psi", "x", "y", "delta_s", "delta_r")
+N_SIM_STATE = 10
+N_CTRL_STATE = 8
+N_INPUT = 2
+
+
+class NumpyMath:
+    """Math namespace for float / NumPy evaluation."""
+
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    sqrt = staticmethod(np.sqrt)
+
+    @staticmethod
+    def stack(items: list[Any]) -> np.ndarray:
+        return np.array(np.broadcast_arrays(*items), dtype=float)
+
+
+class CasadiMath:
+    """Math namespace for CasADi symbolic evaluation."""
+
+    sin = staticmethod(ca.sin)
+    cos = staticmethod(ca.cos)
+    sqrt = staticmethod(ca.sqrt)
+
+    @staticmethod
+    def stack(items: list[Any]) -> ca.SX:
+        return ca.vertcat(*items)
+
+
+@dataclass(frozen=True)
+class Forces:
+    """Body-frame forces (N) and moments (N m) on the boat, for inspection and tests."""
+
+    surge: Any
+    sway: Any
+    roll: Any
+    yaw: Any
+
+
+def _smooth_norm(m: Any, a: Any, b: Any, eps: float) -> Any:
+    """sqrt(a^2 + b^2 + eps^2): a norm that is smooth at 0 (spec section 2.8)."""
+    return m.sqrt(a * a + b * b + eps * eps)
+
+
+def forces(
+    m: Any,
+    nu: tuple[Any, Any, Any, Any],
+    phi: Any,
+    psi: Any,
+    delta_s: Any,
+    delta_r: Any,
+    wind_speed: Any,
+    wind_from: Any,
+    bp: BoatParams,
+) -> Forces:
+    """Total body forces and moments (spec sections 2.2-2.5).
+
+    Parameters
+    ----------
+    m : namespace
+        :class:`NumpyMath` or :class:`CasadiMath`.
+    nu : tuple
+        Body velocities ``(u, v, p, r)`` in m/s, m/s, rad/s, rad/s.
+    phi, psi : scalar
+        Roll and heading (rad); heading clockwise from north.
+    delta_s, delta_r : scalar
+        Sail angle (positive: boom to port) and rudder angle (positive: trailing edge to
+        starboard), rad.
+    wind_speed, wind_from : scalar
+        True wind speed (m/s) and the direction it blows *from* (rad, clockwise from north).
+    bp : BoatParams
+        Boat parameters.
+    """
+    u, v, p, r = nu
+    eps = bp.smoothing_mps
+    sin, cos = m.sin, m.cos
+
+    # --- sail: apparent wind, coming-from vector in the body frame (spec 2.2) ---
+    a_x = wind_speed * cos(wind_from - psi) + u - r * bp.sail_y_m
+    a_y = wind_speed * sin(wind_from - psi) * cos(phi) + v + r * bp.sail_x_m - p * bp.sail_z_m
+    v_aw = _smooth_norm(m, a_x, a_y, eps)
+    fn_s = (
+        0.5
+        * bp.rho_air_kgpm3
+        * bp.sail_area_m2
+        * bp.sail_coeff
+        * v_aw
+        * (a_y * cos(delta_s) - a_x * sin(delta_s))
+    )
+    x_s = fn_s * sin(delta_s)
+    y_s = -fn_s * cos(delta_s)
+
+    # --- rudder: flat plate in the water flow at the rudder point (spec 2.3) ---
+    u_r = u - r * bp.rudder_y_m
+    v_r = v + r * bp.rudder_x_m - p * bp.rudder_z_m
+    v_ar = _smooth_norm(m, u_r, v_r, eps)
+    fn_r = (
+        0.5
+        * bp.rho_water_kgpm3
+        * bp.rudder_area_m2
+        * bp.rudder_coeff
+        * v_ar
+        * (v_r * cos(delta_r) + u_r * sin(delta_r))
+    )
+    x_r = -fn_r * sin(delta_r)
+    y_r = -fn_r * cos(delta_r)
+
+    # --- keel: pure lateral force (spec 2.3) ---
+    u_k = u - r * bp.keel_y_m
+    v_k = v + r * bp.keel_x_m - p * bp.keel_z_m
+    v_ak = _smooth_norm(m, u_k, v_k, eps)
+    y_k = -0.5 * bp.rho_water_kgpm3 * bp.keel_area_m2 * bp.keel_coeff * v_ak * v_k
+
+    # --- hull resistance R_h = kF (p1 V^3 + p2 V^2) along the flow (spec 2.4, [A4]) ---
+    u_h = u - r * bp.hull_y_m
+    v_h = v + r * bp.hull_x_m - p * bp.hull_z_m
+    v_ah = _smooth_norm(m, u_h, v_h, eps)
+    r_over_v = bp.resistance_correction * (bp.resistance_p1 * v_ah + bp.resistance_p2) * v_ah
+    x_h = -r_over_v * u_h
+    y_h = -r_over_v * v_h * cos(phi)
+
+    # --- moments (spec 2.5): K_i = -z_i Y_i, N_i = x_i Y_i, sail yaw arm x_m [A5] ---
+    righting = bp.mass_kg * bp.gravity_mps2 * bp.gm_t_m * sin(phi) * cos(phi)
+    roll = (
+        -bp.sail_z_m * y_s
+        - bp.rudder_z_m * y_r
+        - bp.keel_z_m * y_k
+        - bp.hull_z_m * y_h
+        - righting
+        - bp.roll_damping_linear * p
+        - bp.roll_damping_cubic * p * p * p
+    )
+    r_abs_r = r * m.sqrt(r * r + eps * eps)  # smooth r|r| ([A7])
+    yaw = (
+        bp.mast_x_m * y_s
+        + bp.rudder_x_m * y_r
+        + bp.keel_x_m * y_k
+        + bp.hull_x_m * y_h
+        - bp.yaw_damping * r_abs_r * cos(phi)
+    )
+    return Forces(surge=x_s + x_r + x_h, sway=y_s + y_r + y_k + y_h, roll=roll, yaw=yaw)
+
+
+def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: BoatParams) -> Any:
+    """Time derivative of the 10-entry simulation state (spec section 2.6, paper Eq. 1-3).
+
+    Parameters
+    ----------
+    m : namespace
+        :class:`NumpyMath` or :class:`CasadiMath`.
+    state : sequence
+        ``[u, v, p, r, phi, psi, x, y, delta_s, delta_r]`` (SI, rad).
+    rates : sequence
+        ``[omega_s, omega_r]``: sail- and rudder-angle rates (rad/s).
+    wind_speed, wind_from : scalar
+        True wind speed (m/s) and from-direction (rad).
+    bp : BoatParams
+        Boat parameters.
+
+    Returns
+    -------
+    The derivative as a NumPy array (NumpyMath) or a CasADi column (CasadiMath).
+    """
+    u, v, p, r = state[S.U], state[S.V], state[S.P], state[S.R]
+    phi, psi = state[S.PHI], state[S.PSI]
+    f = forces(m, (u, v, p, r), phi, psi, state[S.DS], state[S.DR], wind_speed, wind_from, bp)
+    m11 = bp.mass_kg - bp.added_mass_x_kg
+    m22 = bp.mass_kg - bp.added_mass_y_kg
+    m44 = bp.inertia_xx_kgm2 - bp.added_inertia_roll_kgm2
+    m66 = bp.inertia_zz_kgm2 - bp.added_inertia_yaw_kgm2
+    munk = bp.added_mass_y_kg - bp.added_mass_x_kg
+    # Coriolis / centripetal terms in Fossen form ([A9])
+    u_dot = (f.surge + m22 * v * r) / m11
+    v_dot = (f.sway - m11 * u * r) / m22
+    p_dot = f.roll / m44
+    r_dot = (f.yaw + munk * u * v) / m66
+    # kinematics (paper Eq. 2)
+    cphi = m.cos(phi)
+    x_dot = u * m.cos(psi) - v * cphi * m.sin(psi)
+    y_dot = u * m.sin(psi) + v * cphi * m.cos(psi)
+    return m.stack(
+        [u_dot, v_dot, p_dot, r_dot, p, r * cphi, x_dot, y_dot, rates[0], rates[1]]
+    )
+
+
+def control_rhs(
+    m: Any, xc: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: BoatParams
+) -> Any:
+    """Derivative of the 8-entry controller state ``[u, v, p, r, phi, psi, ds, dr]``.
+
+    The same expression as :func:`rhs` with the position rows dropped (they do not feed back).
+    """
+    u, v, p, r, phi, psi, ds, dr = (xc[i] for i in range(N_CTRL_STATE))
+    full = [u, v, p, r, phi, psi, 0.0, 0.0, ds, dr]
+    d = rhs(m, full, rates, wind_speed, wind_from, bp)
+    return m.stack([d[i] for i in CONTROL_STATE])
+
+
+def casadi_rhs(bp: BoatParams, *, control_state: bool = False) -> ca.Function:
+    """Build ``f(x, w, wind_speed, wind_from) -> xdot`` as a CasADi SX Function.
+
+    ``control_state=True`` gives the 8-state NMPC model, otherwise the 10-state plant model.
+    """
+    n = N_CTRL_STATE if control_state else N_SIM_STATE
+    x = ca.SX.sym("x", n)
+    w = ca.SX.sym("w", N_INPUT)
+    vw = ca.SX.sym("wind_speed")
+    dw = ca.SX.sym("wind_from")
+    fun = control_rhs if control_state else rhs
+    xs = [x[i] for i in range(n)]
+    xdot = fun(CasadiMath, xs, [w[0], w[1]], vw, dw, bp)
+    return ca.Function("f", [x, w, vw, dw], [xdot], ["x", "w", "wind_speed", "wind_from"], ["xdot"])
+
+
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to (-pi, pi] (rad)."""
+    w = math.remainder(a, 2.0 * math.pi)
+    return math.pi if w == -math.pi else w
