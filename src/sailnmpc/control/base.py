@@ -70,9 +70,7 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Forget all internal state (warm starts, integrators) before a new run."""
 
-    def __call__(
-        self, t: float, state: np.ndarray, ref: Reference, wind: WindSample
-    ) -> Command:
+    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
         """Return the command for the sample starting at ``t`` (s) from the 10-entry state."""
 
 

@@ -89,6 +89,26 @@ def _smooth_norm(m: Any, a: Any, b: Any, eps: float) -> Any:
     return m.sqrt(a * a + b * b + eps * eps)
 
 
+def apparent_wind(
+    m: Any,
+    nu: tuple[Any, Any, Any, Any],
+    phi: Any,
+    psi: Any,
+    wind_speed: Any,
+    wind_from: Any,
+    bp: BoatParams,
+) -> tuple[Any, Any]:
+    """Apparent wind at the sail point as a body-frame *coming-from* vector (spec 2.2).
+
+    Returns ``(a_x, a_y)`` in m/s; the apparent-wind angle is ``atan2(a_y, a_x)`` (0: head-on,
+    +90 deg: from starboard) and its speed ``hypot(a_x, a_y)``.
+    """
+    u, v, p, r = nu
+    a_x = wind_speed * m.cos(wind_from - psi) + u - r * bp.sail_y_m
+    a_y = wind_speed * m.sin(wind_from - psi) * m.cos(phi) + v + r * bp.sail_x_m - p * bp.sail_z_m
+    return a_x, a_y
+
+
 def forces(
     m: Any,
     nu: tuple[Any, Any, Any, Any],
@@ -123,8 +143,7 @@ def forces(
     sin, cos = m.sin, m.cos
 
     # --- sail: apparent wind, coming-from vector in the body frame (spec 2.2) ---
-    a_x = wind_speed * cos(wind_from - psi) + u - r * bp.sail_y_m
-    a_y = wind_speed * sin(wind_from - psi) * cos(phi) + v + r * bp.sail_x_m - p * bp.sail_z_m
+    a_x, a_y = apparent_wind(m, nu, phi, psi, wind_speed, wind_from, bp)
     v_aw = _smooth_norm(m, a_x, a_y, eps)
     fn_s = (
         0.5
@@ -225,9 +244,7 @@ def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: Boa
     cphi = m.cos(phi)
     x_dot = u * m.cos(psi) - v * cphi * m.sin(psi)
     y_dot = u * m.sin(psi) + v * cphi * m.cos(psi)
-    return m.stack(
-        [u_dot, v_dot, p_dot, r_dot, p, r * cphi, x_dot, y_dot, rates[0], rates[1]]
-    )
+    return m.stack([u_dot, v_dot, p_dot, r_dot, p, r * cphi, x_dot, y_dot, rates[0], rates[1]])
 
 
 def control_rhs(

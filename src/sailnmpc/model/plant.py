@@ -40,9 +40,7 @@ class PlantConfig:
             raise ValueError("plant.method: expected 'rk4' or 'euler'")
 
 
-def build_sample_map(
-    bp: BoatParams, dt: float, substeps: int, method: str = "rk4"
-) -> ca.Function:
+def build_sample_map(bp: BoatParams, dt: float, substeps: int, method: str = "rk4") -> ca.Function:
     """CasADi Function ``F(x, w, wind_speed, wind_from) -> x_next`` over one sample of
     ``dt`` seconds with ``substeps`` fixed steps of RK4 (or explicit Euler)."""
     f = casadi_rhs(bp)

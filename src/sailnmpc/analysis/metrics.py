@@ -1,0 +1,148 @@
+"""Metrics of a run: the basic summary and the paper's tables (3, 5-7, 9).
+
+Windows (the paper leaves them undefined, spec [A25]):
+* Table 3 "steady state": ``t >= analysis.steady_from_s`` (paper-constant-wind: 150-200 s).
+* Tables 5-7 "stable phase": each set-point phase minus its first ``analysis.settle_s``
+  seconds (default 20 s, spec [A25]).
+* Table 9: each trajectory leg, whole leg (the paper's maxima include the corner transients).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from sailnmpc.model.params import Limits
+from sailnmpc.sim.log import Result
+
+_TOL = 1e-9
+
+
+def _stats(values: np.ndarray, prefix: str, unit: str) -> dict[str, float]:
+    if values.size == 0:
+        return {}
+    return {
+        f"{prefix}_max_{unit}": float(np.max(values)),
+        f"{prefix}_min_{unit}": float(np.min(values)),
+        f"{prefix}_mean_{unit}": float(np.mean(values)),
+    }
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+
+
+def constraint_violations(result: Result, lim: Limits, dt: float) -> dict[str, int]:
+    """Samples at which a Table 1 constraint is violated (actuator bounds must be 0).
+
+    The roll bound is checked with a 0.01 deg tolerance, speed bounds with 1e-3 m/s, angle
+    and rate bounds with 1e-9 rad (they are enforced exactly by the plant).
+    """
+    phi = np.abs(result["phi_rad"])
+    u = result["u_mps"]
+    return {
+        "roll": int(np.sum(phi > lim.roll_max_rad + math.radians(0.01))),
+        "speed": int(np.sum((u < lim.u_min_mps - 1e-3) | (u > lim.u_max_mps + 1e-3))),
+        "sail_angle": int(np.sum(np.abs(result["delta_s_rad"]) > lim.sail_max_rad + _TOL)),
+        "rudder_angle": int(np.sum(np.abs(result["delta_r_rad"]) > lim.rudder_max_rad + _TOL)),
+        "sail_rate": int(np.sum(np.abs(result["omega_s_radps"]) > lim.sail_rate_max_radps + _TOL)),
+        "rudder_rate": int(
+            np.sum(np.abs(result["omega_r_radps"]) > lim.rudder_rate_max_radps + _TOL)
+        ),
+    }
+
+
+def nogo_violations(result: Result, lim: Limits) -> int:
+    """Samples with the heading inside the no-go zone outside a tack ([A13]): the heading is
+    on the same side of the wind as the reference but within the no-go half-angle."""
+    rel = _wrap(result["psi_rad"] - result["wind_from_rad"])
+    ref_rel = _wrap(result["psi_ref_rad"] - result["wind_from_rad"])
+    inside = np.abs(rel) < lim.no_go_half_rad - math.radians(0.5)
+    same_side = np.sign(rel) == np.sign(ref_rel)
+    return int(np.sum(inside & same_side & np.isfinite(ref_rel)))
+
+
+def basic_metrics(result: Result, lim: Limits, dt: float) -> dict[str, Any]:
+    """Metrics every run gets (names are a stable contract, see the README)."""
+    x, y = result["x_m"], result["y_m"]
+    solve = result["solve_time_s"]
+    words = result.status_words()
+    failures = sum(1 for w in words if w != "ok")
+    out: dict[str, Any] = {
+        "steps": len(result),
+        "completed": result.termination == "completed",
+        "termination": result.termination,
+        "wall_time_s": result.wall_time_s,
+        "max_abs_roll_deg": float(np.degrees(np.max(np.abs(result["phi_rad"])))),
+        "mean_u_mps": float(np.mean(result["u_mps"])),
+        "distance_m": float(np.sum(np.hypot(np.diff(x), np.diff(y)))),
+        "solver_failures": failures,
+        "solve_time_median_s": float(np.median(solve)),
+        "solve_time_p95_s": float(np.percentile(solve, 95)),
+        "solve_time_p99_s": float(np.percentile(solve, 99)),
+        "solve_time_max_s": float(np.max(solve)),
+        "constraint_violations": constraint_violations(result, lim, dt),
+        "nogo_violations": nogo_violations(result, lim),
+    }
+    cost = result["cost"]
+    if np.any(np.isfinite(cost)):
+        out["closed_loop_cost"] = float(np.nansum(cost))
+    return out
+
+
+def phase_metrics(
+    result: Result, schedule: list[tuple[float, float, float]], duration_s: float, settle_s: float
+) -> list[dict[str, float]]:
+    """Tables 5-7: per set-point phase (after ``settle_s``): |speed error| (m/s), |heading
+    error| (deg) and roll (deg, signed) max / min / mean, plus mean u, v and signed errors."""
+    t = result.t_s
+    phases = []
+    bounds = [s[0] for s in schedule] + [duration_s]
+    for i, (t0, u_d, psi_d) in enumerate(schedule):
+        mask = (t >= t0 + settle_s - _TOL) & (t < bounds[i + 1] - _TOL)
+        if not np.any(mask):
+            continue
+        e_u = u_d - result["u_mps"][mask]
+        e_psi = np.degrees(_wrap(psi_d - result["psi_rad"][mask]))
+        roll = np.degrees(result["phi_rad"][mask])
+        entry: dict[str, float] = {
+            "t_start_s": float(t0 + settle_s),
+            "t_end_s": float(bounds[i + 1]),
+            "u_ref_mps": float(u_d),
+            "heading_ref_deg": float(np.degrees(psi_d)),
+            "u_mean_mps": float(np.mean(result["u_mps"][mask])),
+            "v_mean_mps": float(np.mean(result["v_mps"][mask])),
+            "speed_error_signed_mean_mps": float(np.mean(e_u)),
+            "heading_error_signed_mean_deg": float(np.mean(e_psi)),
+            "roll_abs_max_deg": float(np.max(np.abs(roll))),
+        }
+        entry.update(_stats(np.abs(e_u), "speed_error", "mps"))
+        entry.update(_stats(np.abs(e_psi), "heading_error", "deg"))
+        entry.update(_stats(roll, "roll", "deg"))
+        phases.append(entry)
+    return phases
+
+
+def leg_metrics(result: Result, leg_ends_s: list[float]) -> list[dict[str, float]]:
+    """Table 9: per leg, |x_e|, |y_e| and D = sqrt(x_e^2 + y_e^2) max / min / mean (m)."""
+    t = result.t_s
+    legs = []
+    start = 0.0
+    for i, end in enumerate(leg_ends_s):
+        mask = (t > start + _TOL if i else t >= 0.0) & (t <= end + _TOL)
+        start = end
+        if not np.any(mask):
+            continue
+        xe = np.abs(result["x_e_m"][mask])
+        ye = np.abs(result["y_e_m"][mask])
+        dist = np.hypot(xe, ye)
+        tack = result["tack"][mask]
+        entry: dict[str, float] = {"t_end_s": float(end)}
+        entry.update(_stats(xe, "x_e", "m"))
+        entry.update(_stats(ye, "y_e", "m"))
+        entry.update(_stats(dist, "D", "m"))
+        entry["tacks"] = int(np.sum((tack[1:] != tack[:-1]) & (tack[:-1] != 0) & (tack[1:] != 0)))
+        legs.append(entry)
+    return legs

@@ -1,0 +1,129 @@
+"""Python API: load a scenario, simulate it, summarise and write the results.
+
+>>> from sailnmpc.api import load_scenario, simulate_scenario
+>>> scen, base = load_scenario("open-loop-beam-reach")
+>>> result = simulate_scenario(scen, base)
+>>> result["u_mps"][-1]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sailnmpc.analysis import metrics, plots
+from sailnmpc.scenarios import schema
+from sailnmpc.scenarios.build import build_setup, limits, load_scenario
+from sailnmpc.sim.log import Log, Result
+from sailnmpc.sim.loop import Setup, simulate
+from sailnmpc.sim.outputs import atomic_output_dir
+
+__all__ = ["load_scenario", "simulate_scenario", "summarize", "write_run", "run_to_dir"]
+
+
+def simulate_scenario(
+    scen: schema.Scenario,
+    base_dir: Path = Path("."),
+    controller_section: Any | None = None,
+    progress: Callable[[int, Log], None] | None = None,
+) -> Result:
+    """Build the scenario's setup once and run it; returns the :class:`Result`."""
+    setup = build_setup(scen, base_dir, controller_section=controller_section)
+    result = simulate(setup, progress=progress)
+    result.extra["setup"] = setup
+    return result
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages that produced a result."""
+    out = {"python": platform.python_version()}
+    for pkg in ("sailnmpc", "casadi", "numpy", "scipy"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "unknown"
+    return out
+
+
+def _schedule(scen: schema.Scenario) -> list[tuple[float, float, float]] | None:
+    ref = scen.reference
+    if isinstance(ref, schema.SetpointsSection):
+        return [(e.t_s, e.u_mps, math.radians(e.heading_deg)) for e in ref.schedule]
+    return None
+
+
+def _leg_ends(scen: schema.Scenario) -> list[float] | None:
+    ref = scen.reference
+    if isinstance(ref, schema.TrajectorySection):
+        return list(np.cumsum([leg.duration_s for leg in ref.legs]))
+    return None
+
+
+def summarize(scen: schema.Scenario, result: Result, controller: Any | None = None) -> dict:
+    """The ``summary.json`` content: expanded scenario, metrics, versions."""
+    lim = limits(scen.limits)
+    dt = scen.scenario.sample_time_s
+    m = metrics.basic_metrics(result, lim, dt)
+    sched = _schedule(scen)
+    if sched is not None:
+        settle = scen.analysis.settle_s
+        m["phases"] = metrics.phase_metrics(result, sched, scen.scenario.duration_s, settle)
+        if scen.analysis.steady_from_s is not None:
+            m["steady"] = metrics.phase_metrics(
+                result,
+                sched[-1:],
+                scen.scenario.duration_s,
+                scen.analysis.steady_from_s - sched[-1][0],
+            )[0]
+    ends = _leg_ends(scen)
+    if ends is not None:
+        m["legs"] = metrics.leg_metrics(result, ends)
+    expanded = scen.model_dump(mode="json")
+    if controller is not None:
+        expanded["controller"] = controller.model_dump(mode="json")
+    return {"scenario": expanded, "metrics": m, "versions": versions()}
+
+
+def write_run(
+    out: Path, scen: schema.Scenario, result: Result, summary: dict, figures: bool = True
+) -> list[Path]:
+    """Write ``timeseries.csv``, ``summary.json`` and the figures into folder ``out``."""
+    written = [out / "timeseries.csv", out / "summary.json"]
+    written[0].write_text(result.to_csv_text())
+    written[1].write_text(json.dumps(summary, indent=2, sort_keys=True, default=float) + "\n")
+    if figures:
+        name = scen.scenario.name
+        written.append(plots.states_figure(result, out / "states.png", title=name))
+        corridor = scen.guidance.corridor_m if _leg_ends(scen) else None
+        written.append(plots.track_figure(result, out / "track.png", corridor, title=name))
+        if corridor is not None:
+            written.append(plots.tracking_errors_figure(result, out / "errors.png", corridor))
+    return written
+
+
+def run_to_dir(
+    scen: schema.Scenario,
+    base_dir: Path,
+    out_dir: Path,
+    controller_section: Any | None = None,
+    progress: Callable[[int, Log], None] | None = None,
+    figures: bool = True,
+) -> tuple[Result, dict]:
+    """Simulate and write everything atomically into ``out_dir``."""
+    result = simulate_scenario(scen, base_dir, controller_section, progress)
+    summary = summarize(scen, result, controller_section)
+    with atomic_output_dir(out_dir) as tmp:
+        write_run(tmp, scen, result, summary, figures)
+    return result, summary
+
+
+def setup_of(result: Result) -> Setup:
+    """The Setup a result was produced with (kept in ``result.extra``)."""
+    return result.extra["setup"]

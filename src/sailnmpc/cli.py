@@ -1,0 +1,194 @@
+"""Command line: ``sailnmpc list | run | compare | polar``.
+
+Every user-facing error is one line on stderr naming the file and field, exit code 2
+(bad input) or 1 (a run that could not finish); ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from sailnmpc.scenarios.schema import ScenarioError
+from sailnmpc.sim.outputs import OutputError, check_writable
+
+DEFAULT_SCENARIO = "paper-comb"
+
+
+def _progress(total: int, quiet: bool, label: str) -> tuple[Callable | None, Any]:
+    if quiet or not sys.stderr.isatty():
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="step", leave=False, file=sys.stderr)
+
+    def update(k: int, log: Any) -> None:
+        if k % 50 == 49:
+            bar.update(50)
+
+    return update, bar
+
+
+def _scenario_steps(scen: Any) -> int:
+    return int(round(scen.scenario.duration_s / scen.scenario.sample_time_s))
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from sailnmpc.scenarios.build import shipped_scenarios
+    from sailnmpc.scenarios.schema import load_scenario_file
+
+    for name, path in shipped_scenarios().items():
+        scen = load_scenario_file(path)
+        print(f"{name:28s} {scen.scenario.duration_s:7.0f} s  {scen.scenario.description}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from sailnmpc.analysis import tables
+    from sailnmpc.api import run_to_dir
+    from sailnmpc.scenarios.build import load_scenario
+
+    scen, base = load_scenario(args.scenario)
+    if args.duration is not None:
+        scen = scen.model_copy(
+            update={"scenario": scen.scenario.model_copy(update={"duration_s": args.duration})}
+        )
+    out = Path(args.out or f"out/{scen.scenario.name}")
+    check_writable(out)
+    progress, bar = _progress(_scenario_steps(scen), args.quiet, scen.scenario.name)
+    try:
+        result, summary = run_to_dir(scen, base, out, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    m = summary["metrics"]
+    print(
+        f"{scen.scenario.name}: {m['steps']} samples, {m['termination']}, "
+        f"wall {m['wall_time_s']:.1f} s, solver failures {m['solver_failures']}, "
+        f"max |roll| {m['max_abs_roll_deg']:.2f} deg, mean u {m['mean_u_mps']:.3f} m/s"
+    )
+    text = tables.run_tables(m, scen.paper)
+    if text:
+        print(text)
+    print(f"wrote {out}/")
+    return 0 if m["completed"] else 1
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    import json
+
+    from sailnmpc.analysis import plots, tables
+    from sailnmpc.api import simulate_scenario, summarize, write_run
+    from sailnmpc.scenarios.build import load_scenario
+    from sailnmpc.sim.outputs import atomic_output_dir
+
+    scen, base = load_scenario(args.scenario)
+    if scen.compare is None:
+        raise ScenarioError(f"{args.scenario}: compare: the scenario has no [compare] table")
+    if args.duration is not None:
+        scen = scen.model_copy(
+            update={"scenario": scen.scenario.model_copy(update={"duration_s": args.duration})}
+        )
+    out = Path(args.out or f"out/{scen.scenario.name}-compare")
+    check_writable(out)
+    results, metrics, summaries = {}, {}, {}
+    for section in scen.compare.controllers:
+        progress, bar = _progress(_scenario_steps(scen), args.quiet, section.kind)
+        try:
+            res = simulate_scenario(scen, base, section, progress)
+        finally:
+            if bar is not None:
+                bar.close()
+        results[section.kind] = res
+        summaries[section.kind] = summarize(scen, res, section)
+        metrics[section.kind] = summaries[section.kind]["metrics"]
+    with atomic_output_dir(out) as tmp:
+        for name, res in results.items():
+            (tmp / name).mkdir()
+            write_run(tmp / name, scen, res, summaries[name])
+        plots.compare_figure(results, tmp / "compare.png", title=scen.scenario.name)
+        (tmp / "compare.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    if scen.analysis.steady_from_s is not None:
+        print(tables.table3(metrics, scen.paper))
+    for name, m in metrics.items():
+        print(
+            f"{name}: wall {m['wall_time_s']:.1f} s, solver failures {m['solver_failures']}, "
+            f"violations {m['constraint_violations']}"
+        )
+    print(f"wrote {out}/")
+    return 0
+
+
+def cmd_polar(args: argparse.Namespace) -> int:
+    from sailnmpc.model.params import Limits, seagull
+    from sailnmpc.model.polar import compute_polar, print_polar_table, write_polar
+
+    if not (args.wind_speed > 0 and args.wind_speed < 100):
+        raise ScenarioError(f"--wind-speed: expected 0 < value < 100 m/s (got {args.wind_speed})")
+    out = Path(args.out)
+    check_writable(out)
+    from sailnmpc.sim.outputs import atomic_output_dir
+
+    polar = compute_polar(seagull(), Limits(), args.wind_speed)
+    with atomic_output_dir(out) as tmp:
+        write_polar(polar, tmp)
+    print(print_polar_table(polar))
+    print(f"wrote {out}/polar.json, {out}/polar.png")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sailnmpc", description=__doc__.splitlines()[0])
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the shipped scenarios").set_defaults(fn=cmd_list)
+    for name, fn, helptext in (
+        ("run", cmd_run, "run one scenario (file or shipped name)"),
+        ("compare", cmd_compare, "run the controllers of a scenario's [compare] table"),
+    ):
+        sp = sub.add_parser(name, help=helptext)
+        sp.add_argument(
+            "scenario",
+            nargs="?" if name == "run" else None,
+            default=DEFAULT_SCENARIO if name == "run" else None,
+        )
+        sp.add_argument("--out", help="output folder (default out/NAME)")
+        sp.add_argument("--duration", type=float, help="override scenario.duration_s (s)")
+        sp.add_argument("--quiet", action="store_true", help="no progress bar")
+        sp.set_defaults(fn=fn)
+    sp = sub.add_parser("polar", help="speed polar and no-go zone")
+    sp.add_argument("--wind-speed", type=float, default=12.0, help="true wind speed (m/s)")
+    sp.add_argument("--out", default="out/polar", help="output folder")
+    sp.set_defaults(fn=cmd_polar)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "duration", None) is not None and not args.duration > 0:
+        print("sailnmpc: error: --duration: expected a value > 0", file=sys.stderr)
+        return 2
+    try:
+        return int(args.fn(args))
+    except (ScenarioError, OutputError) as err:
+        if args.debug:
+            traceback.print_exc()
+        print(f"sailnmpc: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sailnmpc: interrupted; no output written", file=sys.stderr)
+        return 130
+    except Exception as err:  # noqa: BLE001
+        if args.debug:
+            traceback.print_exc()
+        print(f"sailnmpc: error: {type(err).__name__}: {err}".splitlines()[0], file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

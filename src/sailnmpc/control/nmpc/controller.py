@@ -1,0 +1,158 @@
+"""The NMPC velocity/heading joint controller (paper Section 3.2; spec 4).
+
+At every control sample the controller
+
+1. extracts the 8-state ``[u, v, p, r, phi, psi, delta_s, delta_r]`` from the 10-entry
+   simulation state,
+2. unwraps the heading reference near the current heading,
+   ``psi_ref = psi + wrap(psi_d - psi)`` (spec [A11]),
+3. suspends the no-go constraint while the boat crosses to the commanded side of the wind,
+   i.e. ``nogo_on = 0`` iff ``sign(wrap(psi - psi_tw)) != sign(wrap(psi_ref - psi_tw))``
+   (tacking, spec [A13]),
+4. freezes the current wind sample over the horizon (spec 4.1), solves the NLP of Eq. (4)-(6)
+   warm-started from the shifted previous solution and applies the first input, clipped to
+   the rate bounds of Table 1.
+
+Solver failures never raise. The command then carries the next input of the shifted previous
+plan (zero rates if there is none) and ``status = "fallback:<solver word>"`` (for example
+``"fallback:maxiter"``); the shifted plan becomes the new plan, so consecutive failures walk
+along the last good plan.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sailnmpc.control.base import Command, Reference, WindSample
+from sailnmpc.control.nmpc.solvers import NmpcSolver, make_solver
+from sailnmpc.control.nmpc.transcription import NmpcSettings, Transcription
+from sailnmpc.model.dynamics import CONTROL_STATE, N_INPUT, S, wrap_angle
+from sailnmpc.model.params import BoatParams, Limits
+
+
+def heading_reference(psi: float, psi_d: float) -> float:
+    """Shortest-turn heading reference unwrapped near ``psi`` (rad, spec [A11])."""
+    return psi + wrap_angle(psi_d - psi)
+
+
+def nogo_active(psi: float, psi_ref: float, wind_from: float) -> float:
+    """1.0 if the no-go constraint applies, 0.0 while crossing the wind (spec [A13]).
+
+    The constraint is suspended while the current heading and the commanded heading lie on
+    different sides of the wind direction (``sign`` of ``wrap(. - psi_tw)``), so that a tack
+    through the no-go zone is possible.
+    """
+    side_now = np.sign(wrap_angle(psi - wind_from))
+    side_ref = np.sign(wrap_angle(psi_ref - wind_from))
+    return 0.0 if side_now != side_ref else 1.0
+
+
+class NmpcController:
+    """NMPC joint speed/heading controller implementing the ``Controller`` protocol.
+
+    Parameters
+    ----------
+    boat : BoatParams
+        Prediction-model parameters.
+    limits : Limits
+        Paper Table 1.
+    settings : NmpcSettings
+        Horizon, weights (Eq. 5), integrator and back-end name (``settings.solver``).
+    solver : NmpcSolver or None
+        An already built back-end for the same transcription (overrides ``settings.solver``).
+
+    Attributes
+    ----------
+    transcription : Transcription
+        The NLP, built once.
+    last_plan : tuple of numpy.ndarray or None
+        Predicted states X (N+1, 8) and inputs U (N, 2) of the last applied plan.
+    last_result : SolveResult or None
+        Raw result of the last solve.
+    """
+
+    def __init__(
+        self,
+        boat: BoatParams,
+        limits: Limits,
+        settings: NmpcSettings | None = None,
+        solver: NmpcSolver | None = None,
+    ) -> None:
+        self.settings = NmpcSettings() if settings is None else settings
+        self.limits = limits
+        self.transcription = Transcription(boat, limits, self.settings)
+        self.solver = (
+            make_solver(self.settings.solver, self.transcription) if solver is None else solver
+        )
+        self._rate_max = self.transcription.rate_max
+        self._plan: np.ndarray | None = None
+        self._lam_g: np.ndarray | None = None
+        self._lam_x: np.ndarray | None = None
+        self.last_plan: tuple[np.ndarray, np.ndarray] | None = None
+        self.last_result = None
+        self.last_nogo_on = math.nan
+
+    def reset(self) -> None:
+        """Forget the warm start and the last plan."""
+        self._plan = None
+        self._lam_g = None
+        self._lam_x = None
+        self.last_plan = None
+        self.last_result = None
+        self.last_nogo_on = math.nan
+
+    def parameters(self, state: np.ndarray, ref: Reference, wind: WindSample) -> np.ndarray:
+        """The NLP parameter vector ``p`` for one sample (spec [A11], [A13], 4.1)."""
+        state = np.asarray(state, dtype=float).ravel()
+        x0 = state[list(CONTROL_STATE)]
+        psi = float(state[S.PSI])
+        psi_ref = heading_reference(psi, ref.psi_rad)
+        nogo_on = nogo_active(psi, psi_ref, wind.from_rad)
+        self.last_nogo_on = nogo_on
+        return self.transcription.parameters(
+            x0, ref.u_mps, psi_ref, wind.speed_mps, wind.from_rad, nogo_on
+        )
+
+    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
+        """Solve the NMPC for the sample starting at ``t`` (s); returns rates (rad/s)."""
+        tr = self.transcription
+        p = self.parameters(state, ref, wind)
+        if self._plan is None:
+            guess = tr.initial_guess(p)
+            lam_g = lam_x = None
+            fallback = None
+        else:
+            guess = tr.with_feasible_slacks(tr.shift_propagated(self._plan, p), p)
+            lam_g = tr.shift_multipliers(self._lam_g) if self._lam_g is not None else None
+            lam_x = tr.shift(self._lam_x) if self._lam_x is not None else None
+            fallback = tr.shift(self._plan)
+
+        result = self.solver.solve(p, guess, lam_g, lam_x)
+        self.last_result = result
+        if result.success:
+            plan = result.w
+            self._lam_g, self._lam_x = result.lam_g, result.lam_x
+            status = result.status
+        else:
+            plan = fallback
+            self._lam_g = self._lam_x = None
+            status = f"fallback:{result.status}"
+
+        if plan is None:  # first sample failed: no plan to fall back on
+            rates = np.zeros(N_INPUT)
+            self._plan = None
+            self.last_plan = None
+        else:
+            self._plan = plan
+            self.last_plan = tr.unpack(plan)
+            rates = self.last_plan[1][0]
+        rates = np.clip(np.asarray(rates, dtype=float), -self._rate_max, self._rate_max)
+        return Command(
+            rates_radps=rates,
+            status=status,
+            solve_time_s=result.solve_time_s,
+            iterations=result.iterations,
+            cost=result.cost,
+        )

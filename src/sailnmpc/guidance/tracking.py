@@ -1,0 +1,189 @@
+"""Straight-line trajectory guidance: LOS outside the no-go zone, zigzag inside (paper
+Section 4, Fig. 8; spec sections 5 and 8).
+
+:class:`TrajectoryGuidance` is a :class:`sailnmpc.control.base.ReferenceSource`. At every
+sample it computes the reference point (x_d, y_d), the path-frame errors (x_e, y_e), decides
+between LOS (mode 1) and the latched zigzag (mode 2, spec [A18]) and returns the surge and
+heading references u_d = U_d cos(beta), psi_d.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from sailnmpc.control.base import Reference, WindSample
+from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading
+from sailnmpc.guidance.trajectory import StraightLegTrajectory
+from sailnmpc.guidance.zigzag import (
+    ZigzagStateMachine,
+    zigzag_active_for,
+    zigzag_heading,
+    zigzag_speed,
+)
+
+
+class ConstantSpeedLimit:
+    """A constant U_max (m/s) whatever the heading and wind (spec [A15]: acceptable on
+    reaching legs only); any callable ``(heading_rad, wind) -> u_max_mps`` can be used."""
+
+    def __init__(self, u_max_mps: float = 2.0) -> None:
+        if not math.isfinite(u_max_mps) or u_max_mps <= 0.0:
+            raise ValueError(f"guidance.speed_limit: must be finite and > 0, got {u_max_mps!r}")
+        self.u_max_mps = float(u_max_mps)
+
+    def __call__(self, heading_rad: float, wind: WindSample) -> float:
+        return self.u_max_mps
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceDiagnostics:
+    """Extra per-sample quantities of the last call (not part of :class:`Reference`).
+
+    ``speed_mps`` is U_d (total speed, m/s), ``u_max_mps`` the limit used, ``beta_rad`` the
+    guarded drift angle, ``psi_tw_rad`` the (possibly filtered) wind direction used,
+    ``leg`` the active leg, ``saturated`` / ``clipped`` the LOS saturated-speed law and the
+    no-go clip, ``tacking`` True while a zigzag tack is not yet complete.
+    """
+
+    t_s: float
+    leg: int
+    speed_mps: float
+    u_max_mps: float
+    beta_rad: float
+    psi_tw_rad: float
+    saturated: bool
+    clipped: bool
+    tacking: bool
+
+
+class TrajectoryGuidance:
+    """LOS / zigzag guidance along a :class:`StraightLegTrajectory` (a ``ReferenceSource``).
+
+    Parameters
+    ----------
+    trajectory : the reference trajectory.
+    params : guidance parameters (default :class:`GuidanceParams`).
+    speed_limit : callable ``(heading_rad, wind) -> U_max`` (m/s), e.g. ``Polar.u_max``;
+        evaluated at psi_A in LOS mode and at the zigzag heading in zigzag mode (spec [A15]).
+        Default ``ConstantSpeedLimit(2.0)``.
+
+    Notes
+    -----
+    Mode logic (spec [A18]): on the first call and at every leg change, zigzag is entered iff
+    ``|wrap(psi_A - psi_tw)| < half``; within a leg it is entered under the same condition
+    and left only when ``|wrap(psi_A - psi_tw)| >= half + zigzag_exit_margin_rad`` (wind
+    shifts). The returned heading is wrapped to (-pi, pi]; controllers apply the shortest-turn
+    unwrapping of [A11]. ``psi_A_dot`` is 0 on straight legs (corner impulses ignored).
+    """
+
+    MODE_LOS = 1
+    MODE_ZIGZAG = 2
+
+    def __init__(
+        self,
+        trajectory: StraightLegTrajectory,
+        params: GuidanceParams | None = None,
+        speed_limit: Callable[[float, WindSample], float] | None = None,
+    ) -> None:
+        self.trajectory = trajectory
+        self.params = params if params is not None else GuidanceParams()
+        self.speed_limit = speed_limit if speed_limit is not None else ConstantSpeedLimit(2.0)
+        self.zigzag = ZigzagStateMachine(self.params)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the zigzag latch, the tack log, the leg memory and the wind filter."""
+        self.zigzag.reset()
+        self._leg = -1
+        self._wind_c = math.nan
+        self._wind_s = math.nan
+        self._t_prev = math.nan
+        self.last: GuidanceDiagnostics | None = None
+
+    @property
+    def n_tacks(self) -> int:
+        """Number of zigzag tack switches since :meth:`reset`."""
+        return self.zigzag.n_tacks
+
+    @property
+    def tack_times_s(self) -> tuple[float, ...]:
+        """Times (s) of the zigzag tack switches since :meth:`reset`."""
+        return tuple(self.zigzag.tack_times_s)
+
+    @property
+    def zigzag_entry_times_s(self) -> tuple[float, ...]:
+        """Times (s) at which zigzag mode was entered since :meth:`reset`."""
+        return tuple(self.zigzag.entry_times_s)
+
+    def _wind_direction(self, t: float, psi_tw: float) -> float:
+        tau = self.params.wind_filter_tau_s
+        if tau <= 0.0:
+            return psi_tw
+        c, s = math.cos(psi_tw), math.sin(psi_tw)
+        if math.isnan(self._wind_c) or not t > self._t_prev:
+            self._wind_c, self._wind_s = c, s
+        else:
+            a = (t - self._t_prev) / (tau + t - self._t_prev)
+            self._wind_c += a * (c - self._wind_c)
+            self._wind_s += a * (s - self._wind_s)
+        self._t_prev = t
+        return math.atan2(self._wind_s, self._wind_c)
+
+    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+        """Reference for the sample starting at ``t`` (s) from the 10-entry state
+        [u, v, p, r, phi, psi, x, y, delta_s, delta_r] and the current wind."""
+        p = self.params
+        u, v, _, _, phi, psi, x, y = state.tolist()[:8]
+        path = self.trajectory.sample(t)
+        psi_a = path.course_rad
+        psi_a_dot = path.course_rate_radps
+        u_a = path.speed_mps
+        c = math.cos(psi_a)
+        s = math.sin(psi_a)
+        dx = x - path.x_d_m
+        dy = y - path.y_d_m
+        x_e = c * dx + s * dy
+        y_e = -s * dx + c * dy
+        beta = drift_angle(u, v, phi, p)
+        psi_tw = self._wind_direction(t, wind.from_rad)
+
+        zz = self.zigzag
+        new_leg = path.leg != self._leg
+        self._leg = path.leg
+        if zz.active:
+            margin = 0.0 if new_leg else p.zigzag_exit_margin_rad
+            if not zigzag_active_for(psi_a, psi_tw, p, margin):
+                zz.exit()
+        elif zigzag_active_for(psi_a, psi_tw, p):
+            zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
+
+        if zz.active:
+            sigma = zz.update(t, psi, psi_tw, y_e)
+            psi_d = zigzag_heading(psi_tw, sigma, p)
+            u_max = self.speed_limit(psi_d, wind)
+            speed = zigzag_speed(u_a, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
+            mode, saturated, clipped, tacking = self.MODE_ZIGZAG, False, False, not zz.tack_complete
+        else:
+            sigma = 0
+            u_max = self.speed_limit(psi_a, wind)
+            cmd = los_guidance(x_e, y_e, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
+            speed, psi_d = cmd.speed_mps, cmd.heading_rad
+            mode, saturated, clipped, tacking = self.MODE_LOS, cmd.saturated, cmd.clipped, False
+
+        self.last = GuidanceDiagnostics(
+            t, path.leg, speed, u_max, beta, psi_tw, saturated, clipped, tacking
+        )
+        return Reference(
+            u_mps=speed * math.cos(beta),
+            psi_rad=psi_d,
+            x_d_m=path.x_d_m,
+            y_d_m=path.y_d_m,
+            x_e_m=x_e,
+            y_e_m=y_e,
+            mode=mode,
+            tack=sigma,
+        )

@@ -1,0 +1,153 @@
+"""Upwind zigzag strategy with a lateral corridor (paper Section 4.2; spec 5.3, [A17]-[A19]).
+
+Geometry (sign check). With psi_tw the direction the wind comes from, the two close-hauled
+headings are psi_tw + sigma (psi_zone/2 + theta), sigma in {+1, -1}. The cross-track error
+obeys y_e_dot = U sin(psi - psi_A + beta) (spec 5.1, straight leg). While zigzag is latched
+the path course satisfies |wrap(psi_A - psi_tw)| < psi_zone/2, so for sigma = +1
+
+    psi - psi_A = (psi_tw - psi_A) + psi_zone/2 + theta  in  (theta, psi_zone + theta),
+
+which lies in (0, pi) for psi_zone/2 = 45 deg: y_e increases (the boat sails to the right of
+the path) and the tack must switch to sigma = -1 when y_e >= +d; symmetrically sigma = -1 makes
+y_e decrease and switches at y_e <= -d. Example: wind from north (psi_tw = 0), path north,
+heading 50 deg (north-east) moves the boat east = to the right of a northbound path. The
+spec's signs are therefore correct, for any wind direction (the test suite checks 0, 45, 90
+and 200 deg).
+
+Anti-chattering (not in the paper): a switch additionally requires that the previous tack is
+complete (the heading is on the commanded side of the wind, ``sign(wrap(psi - psi_tw)) ==
+sigma``, and within ``tack_complete_tol_rad`` of the commanded heading; latched once reached)
+and that ``min_tack_interval_s`` has passed since the previous switch. The corridor test is
+one-sided per tack (sigma = +1 only looks at y_e >= +d), which is itself a hysteresis of
+width 2 d.
+"""
+
+from __future__ import annotations
+
+import math
+
+from sailnmpc.guidance.los import GuidanceParams, side
+from sailnmpc.model.dynamics import wrap_angle
+
+
+def zigzag_active_for(
+    psi_a_rad: float, psi_tw_rad: float, params: GuidanceParams, margin_rad: float = 0.0
+) -> bool:
+    """True iff the path course itself is upwind: |wrap(psi_A - psi_tw)| < half + margin
+    (spec [A18] latch condition)."""
+    return abs(wrap_angle(psi_a_rad - psi_tw_rad)) < params.no_go_half_rad + margin_rad
+
+
+def zigzag_heading(psi_tw_rad: float, sigma: int, params: GuidanceParams) -> float:
+    """Commanded close-hauled heading psi_tw + sigma (psi_zone/2 + theta) (rad, wrapped),
+    spec 5.3."""
+    return wrap_angle(psi_tw_rad + sigma * (params.no_go_half_rad + params.overshoot_rad))
+
+
+def zigzag_speed(
+    u_a_mps: float,
+    psi_a_dot_radps: float,
+    x_e_m: float,
+    y_e_m: float,
+    psi_d_rad: float,
+    psi_a_rad: float,
+    beta_rad: float,
+    u_max_mps: float,
+    params: GuidanceParams,
+) -> float:
+    """Along-track speed law of the zigzag (spec 5.3, V1 = x_e^2 / 2, V1_dot = -k4 x_e^2):
+
+    U_d = (U_A - psi_A_dot y_e - k4 x_e) / cos(psi_d - psi_A + beta),
+
+    with the cosine guarded at >= ``zigzag_cos_min`` and U_d clamped to [U_min, U_max] (m/s).
+    ``u_max_mps`` below ``u_min_mps`` is raised to ``u_min_mps``.
+    """
+    c = math.cos(psi_d_rad - psi_a_rad + beta_rad)
+    if c < params.zigzag_cos_min:
+        c = params.zigzag_cos_min
+    u_d = (u_a_mps - psi_a_dot_radps * y_e_m - params.k4 * x_e_m) / c
+    u_min = params.u_min_mps
+    u_max = u_max_mps if u_max_mps > u_min else u_min
+    return u_min if u_d < u_min else (u_max if u_d > u_max else u_d)
+
+
+class ZigzagStateMachine:
+    """Tack state of the upwind zigzag: latched mode, tack side sigma, tack log.
+
+    The owner (:class:`sailnmpc.guidance.tracking.TrajectoryGuidance`) decides when the mode is
+    active; this object only chooses sigma.
+
+    Attributes
+    ----------
+    active : zigzag mode latched.
+    sigma : current tack (+1: heading psi_tw + half + theta, boat moves to the right of the
+        path; -1: the mirror image); 0 when inactive.
+    tack_times_s : times of every tack switch (s); entries do not count as tacks.
+    entry_times_s : times at which the mode was entered (s).
+    """
+
+    def __init__(self, params: GuidanceParams) -> None:
+        self.params = params
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the latch, the tack side and the logs."""
+        self.active = False
+        self.sigma = 0
+        self.tack_complete = True
+        self.last_switch_t = -math.inf
+        self.tack_times_s: list[float] = []
+        self.entry_times_s: list[float] = []
+
+    @property
+    def n_tacks(self) -> int:
+        """Number of tack switches so far."""
+        return len(self.tack_times_s)
+
+    def enter(self, t: float, psi_rad: float, psi_tw_rad: float, psi_los_rad: float) -> int:
+        """Latch the mode at time ``t`` and choose the entry tack (spec [A18]).
+
+        ``zigzag_entry == "heading"``: sigma = sign(wrap(psi - psi_tw)) (no immediate tack);
+        ``"los"``: sigma = sign(wrap(psi_d,LOS(t_in) - psi_tw)) (paper). The entry tack is
+        treated as complete, so :meth:`update` may switch at once if the boat is already
+        beyond the corridor on the side this tack leads to.
+        """
+        ref = psi_rad if self.params.zigzag_entry == "heading" else psi_los_rad
+        self.active = True
+        self.sigma = side(wrap_angle(ref - psi_tw_rad))
+        self.tack_complete = True
+        self.last_switch_t = -math.inf
+        self.entry_times_s.append(t)
+        return self.sigma
+
+    def exit(self) -> None:
+        """Release the latch (the leg became sailable)."""
+        self.active = False
+        self.sigma = 0
+        self.tack_complete = True
+
+    def update(self, t: float, psi_rad: float, psi_tw_rad: float, y_e_m: float) -> int:
+        """Advance the tack logic by one sample and return sigma.
+
+        Parameters
+        ----------
+        t : time (s).
+        psi_rad : measured heading (rad).
+        psi_tw_rad : true wind direction, coming from (rad).
+        y_e_m : cross-track error (m), > 0 right of the path.
+        """
+        p = self.params
+        sigma = self.sigma
+        rel = wrap_angle(psi_rad - psi_tw_rad)
+        if not self.tack_complete:
+            target = sigma * (p.no_go_half_rad + p.overshoot_rad)
+            if side(rel) == sigma and abs(wrap_angle(rel - target)) <= p.tack_complete_tol_rad:
+                self.tack_complete = True
+        d = p.corridor_m
+        beyond = y_e_m >= d if sigma > 0 else y_e_m <= -d
+        if beyond and self.tack_complete and t - self.last_switch_t >= p.min_tack_interval_s:
+            self.sigma = -sigma
+            self.tack_complete = False
+            self.last_switch_t = t
+            self.tack_times_s.append(t)
+        return self.sigma

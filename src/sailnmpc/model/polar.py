@@ -1,0 +1,412 @@
+"""Steady-state speed polar and no-go zone (paper Fig. 1; spec sections 3, [A2], [A15]).
+
+For a true wind speed ``V`` and a true-wind angle ``TWA`` (heading relative to the direction the
+wind comes from, spec [A1]) the polar speed is the largest steady surge speed the boat can hold
+on that heading with the sail used as a directly actuated flat plate (spec section 3)::
+
+    maximise   u        over (u, v, phi, delta_s, delta_r)
+    subject to u_dot = v_dot = p_dot = r_dot = 0   at p = r = 0, psi = TWA, psi_tw = 0,
+               u >= u_min = 0, |phi| <= 25 deg, |delta_s| <= 90 deg, |delta_r| <= 30 deg
+
+(bounds of paper Table 1, taken from :class:`~sailnmpc.model.params.Limits`), where the
+accelerations are the rows of :func:`sailnmpc.model.dynamics.rhs` (spec section 2.6, paper
+Eq. 1-3). At fixed TWA the steady states form a one-parameter family (five unknowns, four
+equations) that can be indexed by the sail angle; at a fixed speed below the maximum it has the
+two branches of spec section 3 (sail near the apparent-wind line versus near the centreline),
+which merge at the maximum, so the maximum speed is unique. The flat-plate sail is pi-periodic
+in ``delta_s``, so ``|delta_s| <= 90 deg`` covers every plate orientation; among equal optima the
+leeward trim (``sign(delta_s) = -sign(TWA)``, boom away from the wind) is kept.
+
+The NLP is built once with ``(TWA, V)`` as parameters and solved with IPOPT at each angle of the
+grid 0..180 deg, from the neighbouring angle's solution (continuation) and a few fixed starts;
+the best residual-checked solution is kept. Only 0..180 deg is computed: the model is mirror
+symmetric, so ``-TWA`` has the same speed and the opposite ``delta_s, delta_r, phi, v``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from sailnmpc.control.base import WindSample
+from sailnmpc.model.dynamics import CasadiMath, rhs, wrap_angle
+from sailnmpc.model.params import BoatParams, Limits
+
+
+@dataclass(frozen=True, eq=False)
+class Polar:
+    """Steady-state speed polar for one true wind speed (SI units, radians).
+
+    Attributes
+    ----------
+    wind_speed_mps : float
+        True wind speed V the polar was computed for (m/s).
+    twa_rad : np.ndarray
+        Grid of true-wind angles, ascending from 0 to pi (rad).
+    speed_mps : np.ndarray
+        Maximum steady surge speed u at each angle (m/s).
+    sail_rad, rudder_rad, roll_rad : np.ndarray
+        Sail angle delta_s, trim rudder angle delta_r and steady roll phi at that optimum (rad),
+        for the wind on the port side (TWA > 0, wind from 0, heading TWA).
+    sway_mps : np.ndarray
+        Steady sway (leeway) velocity v (m/s).
+    no_go_half_rad : float
+        No-go half-angle (rad): the upwind true-wind angle of best velocity made good to
+        windward, see :func:`compute_polar`.
+    """
+
+    wind_speed_mps: float
+    twa_rad: np.ndarray
+    speed_mps: np.ndarray
+    sail_rad: np.ndarray
+    rudder_rad: np.ndarray
+    roll_rad: np.ndarray
+    sway_mps: np.ndarray
+    no_go_half_rad: float
+
+    def _mirrored(self, values: np.ndarray, twa_rad: Any, odd: bool) -> Any:
+        """Interpolate ``values`` at any angle: wrap to (-pi, pi], mirror ``-TWA`` onto ``TWA``
+        and flip the sign of odd quantities (sail, rudder, roll, sway)."""
+        a = np.asarray(twa_rad, dtype=float)
+        w = np.remainder(a + np.pi, 2.0 * np.pi) - np.pi  # [-pi, pi)
+        out = np.interp(np.abs(w), self.twa_rad, values)
+        if odd:
+            out = np.where(w < 0.0, -out, out)
+        return float(out) if out.ndim == 0 else out
+
+    def speed_at(self, twa_rad: Any) -> Any:
+        """Polar speed (m/s) at true-wind angle(s) ``twa_rad`` (rad, any branch, either side)."""
+        return self._mirrored(self.speed_mps, twa_rad, odd=False)
+
+    def sail_at(self, twa_rad: Any) -> Any:
+        """Optimal sail angle delta_s (rad) at ``twa_rad``; negative for TWA > 0 (wind on the
+        port side, boom to starboard) and mirrored for TWA < 0."""
+        return self._mirrored(self.sail_rad, twa_rad, odd=True)
+
+    def rudder_at(self, twa_rad: Any) -> Any:
+        """Trim rudder angle delta_r (rad) at ``twa_rad`` (mirrored like the sail)."""
+        return self._mirrored(self.rudder_rad, twa_rad, odd=True)
+
+    def roll_at(self, twa_rad: Any) -> Any:
+        """Steady roll phi (rad) at ``twa_rad`` (mirrored like the sail)."""
+        return self._mirrored(self.roll_rad, twa_rad, odd=True)
+
+    def sway_at(self, twa_rad: Any) -> Any:
+        """Steady sway velocity v (m/s) at ``twa_rad`` (mirrored like the sail)."""
+        return self._mirrored(self.sway_mps, twa_rad, odd=True)
+
+    def vmg_mps(self) -> np.ndarray:
+        """Velocity made good towards the wind of the maximum-speed trim at each grid angle
+        (m/s): the earth-frame velocity (paper Eq. 2) projected on the wind's from-direction,
+        ``u cos(TWA) - v cos(phi) sin(TWA)`` (negative downwind). A lower bound of the best VMG
+        over all trims used for :attr:`no_go_half_rad`."""
+        t = self.twa_rad
+        return self.speed_mps * np.cos(t) - self.sway_mps * np.cos(self.roll_rad) * np.sin(t)
+
+    def u_max(
+        self, heading_rad: float, wind: WindSample, cap: float = 3.0, margin: float = 0.9
+    ) -> float:
+        """Speed bound U_max of spec [A15] (m/s).
+
+        ``min(cap, margin * V_polar(|wrap(heading - wind.from_rad)|) * wind.speed_mps / V0)``
+        with ``V0 = wind_speed_mps``. The polar speed is scaled linearly with the wind speed
+        (spec [A15]: "V_polar can be scaled as proportional to V_tw/12 near 12 m/s"). The
+        scaling is approximate because the hull resistance is cubic-plus-quadratic in speed;
+        see the package report for its measured accuracy between 8 and 16 m/s.
+
+        Parameters
+        ----------
+        heading_rad : float
+            Reference heading psi_ref (rad, clockwise from north).
+        wind : WindSample
+            Current true wind (speed m/s, from-direction rad).
+        cap : float
+            Absolute speed limit (m/s), Table 1's u_max = 3 m/s.
+        margin : float
+            Fraction c_p of the polar speed that is demanded at most.
+        """
+        twa = abs(wrap_angle(heading_rad - wind.from_rad))
+        scale = max(wind.speed_mps, 0.0) / self.wind_speed_mps
+        return float(min(cap, margin * self.speed_at(twa) * scale))
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (degrees for angles) with keys ``wind_speed_mps``,
+        ``no_go_half_angle_deg`` and ``points`` (one dict per grid angle)."""
+        points = [
+            {
+                "twa_deg": round(math.degrees(t), 6),
+                "speed_mps": round(float(u), 6),
+                "sail_deg": round(math.degrees(s), 6),
+                "roll_deg": round(math.degrees(f), 6),
+                "rudder_deg": round(math.degrees(d), 6),
+                "sway_mps": round(float(v), 6),
+            }
+            for t, u, s, f, d, v in zip(
+                self.twa_rad,
+                self.speed_mps,
+                self.sail_rad,
+                self.roll_rad,
+                self.rudder_rad,
+                self.sway_mps,
+                strict=True,
+            )
+        ]
+        return {
+            "wind_speed_mps": float(self.wind_speed_mps),
+            "no_go_half_angle_deg": round(math.degrees(self.no_go_half_rad), 6),
+            "points": points,
+        }
+
+    @classmethod
+    def from_json_dict(cls, data: dict[str, Any]) -> Polar:
+        """Inverse of :meth:`to_json_dict` (missing ``rudder_deg``/``sway_mps`` read as 0)."""
+        pts = data["points"]
+
+        def col(key: str, deg: bool) -> np.ndarray:
+            arr = np.array([float(p.get(key, 0.0)) for p in pts])
+            return np.radians(arr) if deg else arr
+
+        return cls(
+            wind_speed_mps=float(data["wind_speed_mps"]),
+            twa_rad=col("twa_deg", True),
+            speed_mps=col("speed_mps", False),
+            sail_rad=col("sail_deg", True),
+            rudder_rad=col("rudder_deg", True),
+            roll_rad=col("roll_deg", True),
+            sway_mps=col("sway_mps", False),
+            no_go_half_rad=math.radians(float(data["no_go_half_angle_deg"])),
+        )
+
+
+def _steady_residual(z: Any, twa: Any, wind_speed: Any, bp: BoatParams) -> ca.SX:
+    """Surge, sway, roll and yaw accelerations at p = r = 0 for ``z = [u, v, phi, ds, dr]``,
+    heading ``twa`` and wind from 0 (spec section 2.6)."""
+    u, v, phi, ds, dr = (z[i] for i in range(5))
+    state = [u, v, 0.0, 0.0, phi, twa, 0.0, 0.0, ds, dr]
+    d = rhs(CasadiMath, state, [0.0, 0.0], wind_speed, 0.0, bp)
+    return ca.vertcat(d[0], d[1], d[2], d[3])
+
+
+def _is_steady(res: dict[str, Any], tol: float = 1e-7) -> bool:
+    """True if an IPOPT result satisfies the steady-state equations to ``tol`` (m/s^2, rad/s^2)."""
+    return bool(np.max(np.abs(np.asarray(res["g"]).ravel())) < tol)
+
+
+def _solver_options() -> dict[str, Any]:
+    return {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.tol": 1e-10,
+        "ipopt.max_iter": 300,
+        "print_time": False,
+    }
+
+
+def _bounds(limits: Limits) -> tuple[list[float], list[float]]:
+    lbx = [limits.u_min_mps, -5.0, -limits.roll_max_rad, -limits.sail_max_rad]
+    ubx = [20.0, 5.0, limits.roll_max_rad, limits.sail_max_rad]
+    return lbx + [-limits.rudder_max_rad], ubx + [limits.rudder_max_rad]
+
+
+def _best_vmg_angle(
+    bp: BoatParams, limits: Limits, wind_speed: float, start: np.ndarray, twa0: float
+) -> float | None:
+    """Maximise the upwind VMG ``u cos(TWA) - v cos(phi) sin(TWA)`` over the steady states
+    with TWA free in [1, 89] deg, started from the best grid point. Returns TWA (rad) or None."""
+    z = ca.SX.sym("z", 6)
+    twa = z[5]
+    g = _steady_residual(z, twa, wind_speed, bp)
+    vmg = z[0] * ca.cos(twa) - z[1] * ca.cos(z[2]) * ca.sin(twa)
+    solver = ca.nlpsol("vmg", "ipopt", {"x": z, "f": -vmg, "g": g}, _solver_options())
+    lbx, ubx = _bounds(limits)
+    res = solver(
+        x0=[*start, twa0],
+        lbx=[*lbx, math.radians(1.0)],
+        ubx=[*ubx, math.radians(89.0)],
+        lbg=0.0,
+        ubg=0.0,
+    )
+    return float(np.asarray(res["x"]).ravel()[5]) if _is_steady(res) else None
+
+
+def compute_polar(
+    bp: BoatParams, limits: Limits, wind_speed_mps: float, twa_step_deg: float = 5.0
+) -> Polar:
+    """Compute the steady-state speed polar (see the module docstring for the NLP).
+
+    No-go half-angle definition: the true-wind angle in (0, 90) deg at which the best steady
+    velocity made good to windward is reached, ``VMG = u cos(TWA) - v cos(phi) sin(TWA)``
+    (north component of the earth-frame velocity, paper Eq. 2, with the wind from north). It is
+    found by a second small NLP that maximises VMG over *all* steady states (TWA and the trim
+    free, same constraints), so the angle is not quantised by the grid. The VMG-optimal trim is
+    slightly slower than the polar's maximum-speed trim at that angle but makes less leeway
+    (Seagull at 12 m/s: 0.635 m/s VMG versus 0.599 m/s for the best max-speed point).
+    Pointing higher than this angle brings the boat to windward more slowly than tacking at it,
+    which is the operational meaning of the dead zone (paper Section 4.2, Fig. 1). The
+    flat-plate sail has no profile drag, so the polar speed decays gradually towards TWA = 0
+    instead of collapsing at a sharp angle, and fraction-of-maximum definitions move a lot with
+    the fraction chosen; the best-VMG angle does not (and barely depends on the wind speed).
+
+    Parameters
+    ----------
+    bp : BoatParams
+        Boat parameters.
+    limits : Limits
+        Roll, sail and rudder bounds (Table 1) and ``u_min_mps``.
+    wind_speed_mps : float
+        True wind speed V (m/s), > 0.
+    twa_step_deg : float
+        Grid step in degrees; 180 need not be a multiple (180 is always included).
+
+    Returns
+    -------
+    Polar
+    """
+    if not wind_speed_mps > 0.0:
+        raise ValueError("wind_speed_mps: must be > 0")
+    if not 0.0 < twa_step_deg <= 90.0:
+        raise ValueError("twa_step_deg: must be in (0, 90]")
+    z = ca.SX.sym("z", 5)
+    par = ca.SX.sym("par", 2)  # [TWA (rad), V (m/s)]
+    g = _steady_residual(z, par[0], par[1], bp)
+    solver = ca.nlpsol("polar", "ipopt", {"x": z, "p": par, "f": -z[0], "g": g}, _solver_options())
+    lbx, ubx = _bounds(limits)
+
+    grid_deg = np.arange(0.0, 180.0, twa_step_deg)
+    twa = np.radians(np.append(grid_deg, 180.0))
+    sols = np.zeros((twa.size, 5))
+    prev: np.ndarray | None = None
+    for i, t in enumerate(twa):
+        half = -0.5 * t  # the optimum sail angle is close to -TWA/2
+        starts = [np.array([1.5, 0.2, 0.1, half + d, 0.0]) for d in (0.0, -0.35, 0.35)]
+        if prev is not None:
+            starts.insert(0, prev)
+        best: np.ndarray | None = None
+        for x0 in starts:
+            x0[3] = float(np.clip(x0[3], -limits.sail_max_rad, limits.sail_max_rad))
+            res = solver(x0=x0, p=[t, wind_speed_mps], lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
+            if not _is_steady(res):
+                continue
+            x = np.asarray(res["x"]).ravel()
+            if best is None or _better(x, best):
+                best = x
+        if best is None:  # cannot happen in practice: a feathered sail at rest is feasible
+            best = np.array([0.0, 0.0, 0.0, -min(t, limits.sail_max_rad), 0.0])
+        sols[i] = best
+        prev = best.copy()
+
+    pol = Polar(
+        wind_speed_mps=float(wind_speed_mps),
+        twa_rad=twa,
+        speed_mps=sols[:, 0],
+        sail_rad=sols[:, 3],
+        rudder_rad=sols[:, 4],
+        roll_rad=sols[:, 2],
+        sway_mps=sols[:, 1],
+        no_go_half_rad=0.0,
+    )
+    vmg = pol.vmg_mps()
+    k = int(np.argmax(np.where(twa < math.pi / 2, vmg, -np.inf)))
+    refined = _best_vmg_angle(bp, limits, wind_speed_mps, sols[k], float(twa[k]))
+    no_go = refined if refined is not None else float(twa[k])
+    return Polar(
+        wind_speed_mps=pol.wind_speed_mps,
+        twa_rad=pol.twa_rad,
+        speed_mps=pol.speed_mps,
+        sail_rad=pol.sail_rad,
+        rudder_rad=pol.rudder_rad,
+        roll_rad=pol.roll_rad,
+        sway_mps=pol.sway_mps,
+        no_go_half_rad=no_go,
+    )
+
+
+def _better(x: np.ndarray, best: np.ndarray) -> bool:
+    """Higher speed wins; within 1e-6 m/s the leeward sail trim (delta_s <= 0) wins."""
+    if x[0] > best[0] + 1e-6:
+        return True
+    if x[0] < best[0] - 1e-6:
+        return False
+    return x[3] < best[3]
+
+
+def _atomic_write(path: Path, writer: Any, binary: bool) -> None:
+    """Write via a temporary file in the same directory, then ``os.replace``."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as fh:
+            writer(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_polar(polar: Polar, out_dir: Path) -> list[Path]:
+    """Write ``polar.json`` and ``polar.png`` (both halves, no-go zone shaded) into ``out_dir``.
+
+    Both files are written atomically. Returns the two paths.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    json_path = out_dir / "polar.json"
+    png_path = out_dir / "polar.png"
+    text = json.dumps(polar.to_json_dict(), indent=2) + "\n"
+    _atomic_write(json_path, lambda fh: fh.write(text), binary=False)
+
+    fig = Figure(figsize=(6.0, 6.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    theta = np.concatenate([-polar.twa_rad[::-1], polar.twa_rad[1:]])
+    speed = np.concatenate([polar.speed_mps[::-1], polar.speed_mps[1:]])
+    ax.plot(theta, speed, "b-", lw=1.8, label="max steady speed")
+    rmax = 1.1 * float(np.max(polar.speed_mps)) if np.max(polar.speed_mps) > 0 else 1.0
+    zone = np.linspace(-polar.no_go_half_rad, polar.no_go_half_rad, 50)
+    ax.fill_between(zone, 0.0, rmax, color="red", alpha=0.2, label="no-go zone (best VMG)")
+    ax.set_ylim(0.0, rmax)
+    ax.set_title(
+        f"Speed polar (m/s), true wind {polar.wind_speed_mps:g} m/s from 0 deg;\n"
+        f"no-go half-angle {math.degrees(polar.no_go_half_rad):.1f} deg",
+        fontsize=10,
+    )
+    ax.legend(loc="lower left", fontsize=8)
+    _atomic_write(png_path, lambda fh: fig.savefig(fh, format="png", dpi=120), binary=True)
+    return [json_path, png_path]
+
+
+def print_polar_table(polar: Polar) -> str:
+    """Text table of the polar: TWA (deg), speed (m/s), sail, rudder, roll (deg), sway (m/s)."""
+    lines = [
+        f"polar at true wind {polar.wind_speed_mps:g} m/s, "
+        f"no-go half-angle {math.degrees(polar.no_go_half_rad):.1f} deg (best VMG)",
+        f"{'TWA':>6} {'speed':>7} {'sail':>7} {'rudder':>7} {'roll':>6} {'sway':>7}",
+        f"{'deg':>6} {'m/s':>7} {'deg':>7} {'deg':>7} {'deg':>6} {'m/s':>7}",
+    ]
+    for t, u, s, d, f, v in zip(
+        polar.twa_rad,
+        polar.speed_mps,
+        polar.sail_rad,
+        polar.rudder_rad,
+        polar.roll_rad,
+        polar.sway_mps,
+        strict=True,
+    ):
+        lines.append(
+            f"{math.degrees(t):6.1f} {u:7.3f} {math.degrees(s):7.2f} "
+            f"{math.degrees(d):7.2f} {math.degrees(f):6.2f} {v:7.3f}"
+        )
+    return "\n".join(lines)

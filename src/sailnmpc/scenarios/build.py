@@ -1,0 +1,217 @@
+"""Turn a validated :class:`~sailnmpc.scenarios.schema.Scenario` into a runnable Setup.
+
+This is the only place where degrees from files become radians.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sailnmpc.control.base import Controller, Reference, ReferenceSource, WindSample
+from sailnmpc.environment.wind import ConstantWind, CsvWind, PaperVariableWind, WindModel
+from sailnmpc.model.dynamics import N_SIM_STATE, S
+from sailnmpc.model.params import BOAT_PRESETS, BoatParams, Limits
+from sailnmpc.model.plant import Plant, PlantConfig
+from sailnmpc.scenarios import schema
+from sailnmpc.sim.loop import Setup
+
+#: paper Table 4 / 8 NMPC weights (spec 4.2), used when a scenario omits them
+PAPER_NMPC_P = (5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0)
+PAPER_NMPC_Q = (0.0, 1e-4)
+#: paper Table 2 MPC weights (spec 7.1)
+PAPER_MPC_P = (25.0, 10.0, 0.0, 0.0, 5.0, 10.0, 0.0, 10.0)
+PAPER_MPC_Q = (0.0, 1e-4)
+PAPER_MPC_R = (5.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 10.0)
+
+
+def boat_params(section: Any) -> BoatParams:
+    """Boat preset with the scenario's overrides applied."""
+    overrides = {k: v for k, v in section.model_dump().items() if k != "preset" and v is not None}
+    try:
+        return BOAT_PRESETS[section.preset]().replace(**overrides)
+    except ValueError as err:
+        raise schema.ScenarioError(str(err)) from None
+
+
+def limits(section: schema.LimitsSection) -> Limits:
+    """Table 1 limits in SI/rad."""
+    r = math.radians
+    try:
+        return Limits(
+            u_min_mps=section.u_min_mps,
+            u_max_mps=section.u_max_mps,
+            roll_max_rad=r(section.roll_max_deg),
+            no_go_half_rad=r(section.no_go_half_deg),
+            sail_max_rad=r(section.sail_max_deg),
+            rudder_max_rad=r(section.rudder_max_deg),
+            sail_rate_max_radps=r(section.sail_rate_max_degps),
+            rudder_rate_max_radps=r(section.rudder_rate_max_degps),
+        )
+    except ValueError as err:
+        raise schema.ScenarioError(str(err)) from None
+
+
+def initial_state(section: schema.InitialSection) -> np.ndarray:
+    """The 10-entry simulation state from the ``[initial]`` table."""
+    x = np.zeros(N_SIM_STATE)
+    r = math.radians
+    x[S.U], x[S.V] = section.u_mps, section.v_mps
+    x[S.P], x[S.R] = r(section.roll_rate_degps), r(section.yaw_rate_degps)
+    x[S.PHI], x[S.PSI] = r(section.roll_deg), r(section.heading_deg)
+    x[S.X], x[S.Y] = section.x_m, section.y_m
+    x[S.DS], x[S.DR] = r(section.sail_deg), r(section.rudder_deg)
+    return x
+
+
+def wind_model(scen: schema.Scenario, base_dir: Path) -> WindModel:
+    """The wind model of the ``[wind]`` table (seed: ``wind.seed`` or ``scenario.seed``)."""
+    w = scen.wind
+    if isinstance(w, schema.ConstantWindSection):
+        return ConstantWind(w.speed_mps, math.radians(w.from_deg))
+    if isinstance(w, schema.PaperWindSection):
+        return PaperVariableWind(
+            seed=scen.scenario.seed if w.seed is None else w.seed,
+            speed_mps=w.speed_mps,
+            from_rad=math.radians(w.from_deg),
+            sample_time_s=scen.scenario.sample_time_s,
+            sine_amplitude_mps=w.sine_amplitude_mps,
+            sine_frequency_hz=w.sine_frequency_hz,
+            speed_noise_mps=w.speed_noise_mps,
+            direction_noise_rad=math.radians(w.direction_noise_deg),
+        )
+    path = Path(w.file)
+    if not path.is_absolute():
+        path = base_dir / path
+    try:
+        return CsvWind(path)
+    except ValueError as err:
+        raise schema.ScenarioError(str(err)) from None
+
+
+class _FixedReference:
+    """Reference for open-loop runs: nothing to track (NaN set-points)."""
+
+    def reset(self) -> None:
+        """Stateless."""
+
+    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+        return Reference(math.nan, math.nan)
+
+
+def reference_source(scen: schema.Scenario, boat: BoatParams, lim: Limits) -> ReferenceSource:
+    """Set-point schedule or trajectory guidance of the ``[reference]`` table."""
+    ref = scen.reference
+    if ref is None:
+        return _FixedReference()
+    if isinstance(ref, schema.SetpointsSection):
+        from sailnmpc.guidance.setpoints import SetpointSchedule
+
+        return SetpointSchedule(
+            [(e.t_s, e.u_mps, math.radians(e.heading_deg)) for e in ref.schedule]
+        )
+    from sailnmpc.scenarios.guidance_build import trajectory_guidance
+
+    return trajectory_guidance(scen, ref, boat, lim)
+
+
+def controller(section: Any, scen: schema.Scenario, boat: BoatParams, lim: Limits) -> Controller:
+    """The controller of a ``[controller]`` table (or one of ``[compare].controllers``)."""
+    dt = scen.scenario.sample_time_s
+    if isinstance(section, schema.OpenLoopSection):
+        from sailnmpc.control.openloop import OpenLoopController
+
+        if section.schedule:
+            sched = [
+                (e.t_s, math.radians(e.sail_deg), math.radians(e.rudder_deg))
+                for e in section.schedule
+            ]
+        else:
+            sched = [(0.0, math.radians(section.sail_deg), math.radians(section.rudder_deg))]
+        return OpenLoopController(sched, lim, dt)
+    if isinstance(section, schema.PidSection):
+        from sailnmpc.control.pid import PidController, PidGains
+
+        gains = PidGains(**section.model_dump(exclude={"kind"}))
+        return PidController(gains, boat, lim, dt)
+    if isinstance(section, schema.NmpcSection):
+        from sailnmpc.scenarios.controller_build import nmpc_controller
+
+        return nmpc_controller(section, boat, lim, dt)
+    from sailnmpc.scenarios.controller_build import mpc_controller
+
+    return mpc_controller(section, boat, lim, dt)
+
+
+def build_setup(
+    scen: schema.Scenario,
+    base_dir: Path = Path("."),
+    controller_section: Any | None = None,
+    controller_boat: BoatParams | None = None,
+) -> Setup:
+    """Everything :func:`sailnmpc.sim.loop.simulate` needs, built once.
+
+    ``controller_section`` replaces the scenario's ``[controller]`` (used by ``compare``);
+    ``controller_boat`` gives the controller a different boat model than the plant
+    (model-mismatch studies).
+    """
+    boat = boat_params(scen.boat)
+    lim = limits(scen.limits)
+    try:
+        plant = Plant(
+            boat,
+            lim,
+            PlantConfig(
+                sample_time_s=scen.scenario.sample_time_s,
+                internal_step_s=scen.plant.internal_step_s,
+                method=scen.plant.method,
+            ),
+        )
+    except ValueError as err:
+        raise schema.ScenarioError(str(err)) from None
+    ctrl_boat = controller_boat or boat
+    section = controller_section or scen.controller
+    return Setup(
+        plant=plant,
+        wind=wind_model(scen, base_dir),
+        reference=reference_source(scen, ctrl_boat, lim),
+        controller=controller(section, scen, ctrl_boat, lim),
+        duration_s=scen.scenario.duration_s,
+        initial_state=initial_state(scen.initial),
+    )
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """Names and paths of the scenarios shipped with the package."""
+    root = resources.files("sailnmpc.scenarios")
+    found: dict[str, Path] = {}
+    for sub in ("paper", "examples"):
+        folder = Path(str(root.joinpath(sub)))
+        if folder.is_dir():
+            for p in sorted(folder.glob("*.toml")):
+                found[p.stem] = p
+    return found
+
+
+def resolve_scenario(name_or_path: str) -> Path:
+    """A scenario file path from a path or a shipped scenario's name."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise schema.ScenarioError(f"{name_or_path}: no such scenario file")
+        return path
+    shipped = shipped_scenarios()
+    if name_or_path not in shipped:
+        names = ", ".join(sorted(shipped)) or "(none)"
+        raise schema.ScenarioError(f"{name_or_path}: unknown scenario name; shipped: {names}")
+    return shipped[name_or_path]
+
+
+def load_scenario(name_or_path: str | Path) -> tuple[schema.Scenario, Path]:
+    """Load and validate a scenario by path or shipped name; returns it and its folder."""
+    path = resolve_scenario(str(name_or_path))
+    return schema.load_scenario_file(path), path.parent

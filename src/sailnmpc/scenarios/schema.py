@@ -1,0 +1,314 @@
+"""Scenario schema: the TOML files people edit (degrees there, SI/radians everywhere else).
+
+Strict: an unknown key, a wrong type, a non-finite or out-of-range value is an error naming
+the field. :func:`load_scenario` turns any such problem into :class:`ScenarioError`, whose
+message is one line: ``FILE: FIELD: what was expected``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
+
+from sailnmpc.model.params import BoatParams
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used; ``str(err)`` is a one-line message."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class ScenarioMeta(_Strict):
+    name: str = Field(min_length=1)
+    description: str = ""
+    duration_s: PositiveFloat = 200.0
+    sample_time_s: PositiveFloat = 0.1
+    seed: Annotated[int, Field(ge=0)] = 1
+
+
+def _boat_model() -> type[BaseModel]:
+    fields: dict[str, Any] = {"preset": (Literal["seagull"], "seagull")}
+    for f in dataclasses.fields(BoatParams):
+        fields[f.name] = (FiniteFloat | None, None)
+    return create_model("BoatSection", __base__=_Strict, **fields)
+
+
+BoatSection = _boat_model()
+
+
+class PlantSection(_Strict):
+    internal_step_s: PositiveFloat = 0.01
+    method: Literal["rk4", "euler"] = "rk4"
+
+
+class InitialSection(_Strict):
+    """Initial state; missing fields are 0 (paper X0 = [0.5, 0, ...] is ``u_mps = 0.5``)."""
+
+    u_mps: FiniteFloat = 0.0
+    v_mps: FiniteFloat = 0.0
+    roll_rate_degps: FiniteFloat = 0.0
+    yaw_rate_degps: FiniteFloat = 0.0
+    roll_deg: FiniteFloat = 0.0
+    heading_deg: FiniteFloat = 0.0
+    x_m: FiniteFloat = 0.0
+    y_m: FiniteFloat = 0.0
+    sail_deg: FiniteFloat = 0.0
+    rudder_deg: FiniteFloat = 0.0
+
+
+class LimitsSection(_Strict):
+    """Table 1 constraints (degrees in the file)."""
+
+    u_min_mps: NonNegFloat = 0.0
+    u_max_mps: PositiveFloat = 3.0
+    roll_max_deg: Annotated[float, Field(gt=0.0, le=90.0, allow_inf_nan=False)] = 25.0
+    no_go_half_deg: Annotated[float, Field(ge=0.0, lt=90.0, allow_inf_nan=False)] = 45.0
+    sail_max_deg: Annotated[float, Field(gt=0.0, le=90.0, allow_inf_nan=False)] = 90.0
+    rudder_max_deg: Annotated[float, Field(gt=0.0, le=60.0, allow_inf_nan=False)] = 30.0
+    sail_rate_max_degps: PositiveFloat = 10.0
+    rudder_rate_max_degps: PositiveFloat = 10.0
+
+
+class ConstantWindSection(_Strict):
+    kind: Literal["constant"]
+    speed_mps: NonNegFloat = 12.0
+    from_deg: FiniteFloat = 0.0
+
+
+class PaperWindSection(_Strict):
+    """The paper's variable wind (Table 4): speed + sine + U(-1,1) noise, direction noise."""
+
+    kind: Literal["paper-variable"]
+    speed_mps: NonNegFloat = 12.0
+    from_deg: FiniteFloat = 0.0
+    sine_amplitude_mps: NonNegFloat = 1.0
+    sine_frequency_hz: NonNegFloat = 0.1
+    speed_noise_mps: NonNegFloat = 1.0
+    direction_noise_deg: NonNegFloat = 5.0
+    seed: Annotated[int, Field(ge=0)] | None = None
+
+
+class CsvWindSection(_Strict):
+    kind: Literal["csv"]
+    file: str = Field(min_length=1)
+
+
+WindSection = Annotated[
+    ConstantWindSection | PaperWindSection | CsvWindSection, Field(discriminator="kind")
+]
+
+
+class OpenLoopStep(_Strict):
+    t_s: NonNegFloat
+    sail_deg: FiniteFloat
+    rudder_deg: FiniteFloat
+
+
+class OpenLoopSection(_Strict):
+    kind: Literal["open-loop"]
+    sail_deg: FiniteFloat = 0.0
+    rudder_deg: FiniteFloat = 0.0
+    schedule: list[OpenLoopStep] | None = None
+
+
+class PidSection(_Strict):
+    kind: Literal["pid"]
+    kp_speed: FiniteFloat = 1e-4
+    ki_speed: FiniteFloat = 0.0
+    kd_speed: FiniteFloat = 0.0
+    kp_heading: FiniteFloat = 0.6
+    ki_heading: FiniteFloat = 0.0
+    kd_heading: FiniteFloat = 0.0
+    sail_mode: Literal["sheet", "direct"] = "sheet"
+
+
+Diag8 = Annotated[list[NonNegFloat], Field(min_length=8, max_length=8)]
+Diag2 = Annotated[list[NonNegFloat], Field(min_length=2, max_length=2)]
+
+
+class NmpcSection(_Strict):
+    """NMPC settings; omitted weights take the paper's Table 4 values."""
+
+    kind: Literal["nmpc"]
+    solver: Literal["ipopt", "rti", "fatrop"] = "ipopt"
+    horizon: Annotated[int, Field(ge=1, le=500)] = 30
+    integrator: Literal["euler", "rk4"] = "euler"
+    P: Diag8 | None = None
+    Q: Diag2 | None = None
+    R: Diag8 | None = None
+
+
+class MpcSection(_Strict):
+    """Linear MPC baseline; omitted weights take the paper's Table 2 MPC values."""
+
+    kind: Literal["mpc"]
+    horizon: Annotated[int, Field(ge=1, le=500)] = 30
+    P: Diag8 | None = None
+    Q: Diag2 | None = None
+    R: Diag8 | None = None
+
+
+ControllerSection = Annotated[
+    OpenLoopSection | PidSection | NmpcSection | MpcSection, Field(discriminator="kind")
+]
+
+
+class Setpoint(_Strict):
+    t_s: NonNegFloat
+    u_mps: NonNegFloat
+    heading_deg: FiniteFloat
+
+
+class SetpointsSection(_Strict):
+    kind: Literal["setpoints"]
+    schedule: list[Setpoint] = Field(min_length=1)
+
+    @field_validator("schedule")
+    @classmethod
+    def _increasing(cls, v: list[Setpoint]) -> list[Setpoint]:
+        for i in range(1, len(v)):
+            if v[i].t_s <= v[i - 1].t_s:
+                raise ValueError(f"schedule[{i}].t_s must be greater than schedule[{i - 1}].t_s")
+        return v
+
+
+class Leg(_Strict):
+    duration_s: PositiveFloat
+    speed_mps: NonNegFloat
+    course_deg: FiniteFloat
+
+
+class TrajectorySection(_Strict):
+    kind: Literal["trajectory"]
+    legs: list[Leg] = Field(min_length=1)
+    start_x_m: FiniteFloat = 0.0
+    start_y_m: FiniteFloat = 0.0
+
+
+ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discriminator="kind")]
+
+
+class GuidanceSection(_Strict):
+    """Guidance parameters (paper Table 8; spec 5)."""
+
+    lookahead_m: PositiveFloat = 3.0
+    corridor_m: PositiveFloat = 10.0
+    overshoot_deg: NonNegFloat = 5.0
+    k1: NonNegFloat = 0.1
+    k2: NonNegFloat = 0.1
+    k3: NonNegFloat = 0.1
+    k4: NonNegFloat = 0.05
+    u_min_mps: NonNegFloat = 0.3
+    min_tack_interval_s: NonNegFloat = 10.0
+
+
+class AnalysisSection(_Strict):
+    """Windows for the paper's tables: Table 3 steady state, phase settling (spec [A25])."""
+
+    steady_from_s: NonNegFloat | None = None
+    settle_s: NonNegFloat = 20.0
+
+
+class CompareSection(_Strict):
+    """Controllers that ``sailnmpc compare`` runs side by side on this scenario."""
+
+    controllers: list[ControllerSection] = Field(min_length=1)
+
+
+class Scenario(_Strict):
+    """A whole validated scenario file."""
+
+    scenario: ScenarioMeta
+    boat: BoatSection = Field(default_factory=BoatSection)  # type: ignore[valid-type]
+    plant: PlantSection = Field(default_factory=PlantSection)
+    initial: InitialSection = Field(default_factory=InitialSection)
+    limits: LimitsSection = Field(default_factory=LimitsSection)
+    wind: WindSection = Field(default_factory=lambda: ConstantWindSection(kind="constant"))
+    controller: ControllerSection = Field(default_factory=lambda: OpenLoopSection(kind="open-loop"))
+    reference: ReferenceSection | None = None
+    guidance: GuidanceSection = Field(default_factory=GuidanceSection)
+    analysis: AnalysisSection = Field(default_factory=AnalysisSection)
+    compare: CompareSection | None = None
+    paper: dict[str, Any] = Field(default_factory=dict)
+
+
+def _field_path(loc: tuple[Any, ...]) -> str:
+    parts: list[str] = []
+    for item in loc:
+        if isinstance(item, int):
+            parts.append(f"[{item}]")
+        elif item in (
+            "constant",
+            "paper-variable",
+            "csv",
+            "open-loop",
+            "pid",
+            "nmpc",
+            "mpc",
+            "setpoints",
+            "trajectory",
+        ) or str(item).startswith("function-"):
+            continue
+        else:
+            parts.append(("." if parts else "") + str(item))
+    return "".join(parts) or "(top level)"
+
+
+def format_validation_error(source: str, err: ValidationError) -> str:
+    """First error of a pydantic ValidationError as ``SOURCE: FIELD: message`` (one line)."""
+    first = err.errors()[0]
+    path = _field_path(tuple(first["loc"]))
+    msg = first["msg"]
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    got = first.get("input")
+    detail = "" if first["type"] in ("extra_forbidden", "missing") else f" (got {got!r})"
+    extra = f" (+{len(err.errors()) - 1} more)" if len(err.errors()) > 1 else ""
+    return f"{source}: {path}: {msg}{detail}{extra}".replace("\n", " ")
+
+
+def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+    """Validate a decoded TOML mapping; raises :class:`ScenarioError` (one line)."""
+    try:
+        scen = Scenario.model_validate(data)
+    except ValidationError as err:
+        raise ScenarioError(format_validation_error(source, err)) from None
+    _check_finite(data, source, "")
+    return scen
+
+
+def _check_finite(obj: Any, source: str, path: str) -> None:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        raise ScenarioError(f"{source}: {path}: expected a finite number (got {obj!r})")
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            _check_finite(v, source, f"{path}.{k}" if path else str(k))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            _check_finite(v, source, f"{path}[{i}]")
+
+
+def load_scenario_file(path: Path) -> Scenario:
+    """Read and validate a scenario TOML file; raises :class:`ScenarioError` (one line)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ScenarioError(f"{path}: cannot read: {err.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{path}: TOML syntax error: {err}") from None
+    return parse_scenario(data, str(path))

@@ -1,0 +1,228 @@
+"""Preallocated, labelled simulation logs (in the spirit of python-control's TimeResponseData).
+
+One row per control sample ``k`` (time ``t_k = k T``): the state at ``t_k``, the actuator
+rates applied over ``[t_k, t_k + T)``, the wind held over the sample, the reference, and the
+controller's diagnostics. Column names carry their units.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sailnmpc.control.base import Command, Reference, WindSample
+from sailnmpc.model.dynamics import S
+
+
+class Col(IntEnum):
+    """Column indices of the numeric log (names in :data:`COLUMN_NAMES`)."""
+
+    T = 0
+    X = 1
+    Y = 2
+    PHI = 3
+    PSI = 4
+    U = 5
+    V = 6
+    P = 7
+    R = 8
+    DS = 9
+    DR = 10
+    OMEGA_S = 11
+    OMEGA_R = 12
+    WIND_SPEED = 13
+    WIND_FROM = 14
+    U_REF = 15
+    PSI_REF = 16
+    X_D = 17
+    Y_D = 18
+    X_E = 19
+    Y_E = 20
+    MODE = 21
+    TACK = 22
+    SOLVE_TIME = 23
+    STATUS = 24
+    ITERATIONS = 25
+    COST = 26
+
+
+COLUMN_NAMES = (
+    "t_s",
+    "x_m",
+    "y_m",
+    "phi_rad",
+    "psi_rad",
+    "u_mps",
+    "v_mps",
+    "p_radps",
+    "r_radps",
+    "delta_s_rad",
+    "delta_r_rad",
+    "omega_s_radps",
+    "omega_r_radps",
+    "wind_speed_mps",
+    "wind_from_rad",
+    "u_ref_mps",
+    "psi_ref_rad",
+    "x_d_m",
+    "y_d_m",
+    "x_e_m",
+    "y_e_m",
+    "mode",
+    "tack",
+    "solve_time_s",
+    "solver_status",
+    "iterations",
+    "cost",
+)
+_STATE_TO_COL = (
+    (S.X, Col.X),
+    (S.Y, Col.Y),
+    (S.PHI, Col.PHI),
+    (S.PSI, Col.PSI),
+    (S.U, Col.U),
+    (S.V, Col.V),
+    (S.P, Col.P),
+    (S.R, Col.R),
+    (S.DS, Col.DS),
+    (S.DR, Col.DR),
+)
+_STATE_IDX = np.array([s for s, _ in _STATE_TO_COL])
+_COL_IDX = np.array([c for _, c in _STATE_TO_COL])
+_INTEGER_COLUMNS = (Col.MODE, Col.TACK, Col.ITERATIONS)
+
+
+@dataclass
+class Result:
+    """A finished (or early-ended) run.
+
+    ``data`` has one row per logged sample and one column per name in ``columns``;
+    ``statuses`` maps the integer codes of the ``solver_status`` column to words.
+    ``termination`` is ``"completed"`` or the reason the run ended early.
+    """
+
+    data: np.ndarray
+    statuses: list[str]
+    termination: str = "completed"
+    final_state: np.ndarray | None = None
+    wall_time_s: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+    columns: tuple[str, ...] = COLUMN_NAMES
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """The column called ``name`` (a view)."""
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(f"no column {name!r}; columns are {', '.join(self.columns)}") from None
+
+    def __len__(self) -> int:
+        return int(self.data.shape[0])
+
+    @property
+    def t_s(self) -> np.ndarray:
+        return self.data[:, Col.T]
+
+    def status_words(self) -> list[str]:
+        """The ``solver_status`` column as words."""
+        return [self.statuses[int(c)] for c in self.data[:, Col.STATUS]]
+
+    def to_csv_text(self) -> str:
+        """The log as CSV text (deterministic formatting, ``%.10g``)."""
+        buf = io.StringIO()
+        buf.write(",".join(self.columns) + "\n")
+        words = self.statuses
+        for row in self.data:
+            cells = []
+            for j, value in enumerate(row):
+                if j == Col.STATUS:
+                    cells.append(words[int(value)])
+                elif j in _INTEGER_COLUMNS:
+                    cells.append(str(int(value)))
+                elif math.isnan(value):
+                    cells.append("nan")
+                else:
+                    cells.append(f"{value:.10g}")
+            buf.write(",".join(cells) + "\n")
+        return buf.getvalue()
+
+    def to_frame(self) -> Any:
+        """The log as a pandas DataFrame (pandas is optional)."""
+        import pandas as pd  # noqa: PLC0415
+
+        frame = pd.DataFrame(self.data, columns=list(self.columns))
+        frame["solver_status"] = self.status_words()
+        return frame
+
+    @classmethod
+    def from_csv(cls, path: Path) -> Result:
+        """Read a ``timeseries.csv`` written by :meth:`to_csv_text`."""
+        text = Path(path).read_text().splitlines()
+        header = tuple(text[0].split(","))
+        statuses: list[str] = []
+        rows = []
+        status_col = header.index("solver_status")
+        for line in text[1:]:
+            cells = line.split(",")
+            word = cells[status_col]
+            if word not in statuses:
+                statuses.append(word)
+            cells[status_col] = str(statuses.index(word))
+            rows.append([float(c) for c in cells])
+        data = np.array(rows, dtype=float).reshape(len(rows), len(header))
+        return cls(data=data, statuses=statuses or ["ok"], columns=header)
+
+
+class Log:
+    """Preallocated log for ``n`` samples; :meth:`record` fills row ``k`` in place."""
+
+    def __init__(self, n: int) -> None:
+        self.data = np.full((n, len(COLUMN_NAMES)), np.nan)
+        self.statuses: list[str] = ["ok"]
+        self._status_code: dict[str, int] = {"ok": 0}
+        self.rows = 0
+
+    def record(
+        self,
+        k: int,
+        t: float,
+        state: np.ndarray,
+        rates: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        cmd: Command,
+    ) -> None:
+        row = self.data[k]
+        row[Col.T] = t
+        row[_COL_IDX] = state[_STATE_IDX]
+        row[Col.OMEGA_S] = rates[0]
+        row[Col.OMEGA_R] = rates[1]
+        row[Col.WIND_SPEED] = wind.speed_mps
+        row[Col.WIND_FROM] = wind.from_rad
+        row[Col.U_REF] = ref.u_mps
+        row[Col.PSI_REF] = ref.psi_rad
+        row[Col.X_D] = ref.x_d_m
+        row[Col.Y_D] = ref.y_d_m
+        row[Col.X_E] = ref.x_e_m
+        row[Col.Y_E] = ref.y_e_m
+        row[Col.MODE] = ref.mode
+        row[Col.TACK] = ref.tack
+        row[Col.SOLVE_TIME] = cmd.solve_time_s
+        code = self._status_code.get(cmd.status)
+        if code is None:
+            code = len(self.statuses)
+            self.statuses.append(cmd.status)
+            self._status_code[cmd.status] = code
+        row[Col.STATUS] = code
+        row[Col.ITERATIONS] = cmd.iterations
+        row[Col.COST] = cmd.cost
+        self.rows = k + 1
+
+    def result(self, **kwargs: Any) -> Result:
+        return Result(data=self.data[: self.rows].copy(), statuses=list(self.statuses), **kwargs)

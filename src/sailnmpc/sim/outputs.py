@@ -1,0 +1,57 @@
+"""Atomic output folders: everything is written into a temporary sibling folder and moved
+into place only when complete, so a failure or Ctrl-C leaves no partial files."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+
+class OutputError(OSError):
+    """The output folder cannot be created or written."""
+
+
+@contextlib.contextmanager
+def atomic_output_dir(out_dir: Path) -> Iterator[Path]:
+    """Yield a temporary folder; on success its files replace those in ``out_dir``.
+
+    On any exception (including KeyboardInterrupt) the temporary folder is removed and
+    ``out_dir`` is left as it was.
+    """
+    out_dir = Path(out_dir)
+    parent = out_dir.resolve().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))
+    except OSError as err:
+        raise OutputError(f"{out_dir}: cannot write output folder: {err.strerror}") from None
+    try:
+        yield tmp
+        if out_dir.exists() and not out_dir.is_dir():
+            raise OutputError(f"{out_dir}: exists and is not a folder")
+        if not out_dir.exists():
+            os.replace(tmp, out_dir)
+        else:
+            for item in sorted(tmp.iterdir()):
+                target = out_dir / item.name
+                if target.is_dir() and not item.is_dir():
+                    shutil.rmtree(target)
+                os.replace(item, target)
+            tmp.rmdir()
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def check_writable(out_dir: Path) -> None:
+    """Fail early (before a long run) if ``out_dir`` cannot be created or written."""
+    out_dir = Path(out_dir)
+    probe_parent = out_dir if out_dir.is_dir() else out_dir.resolve().parent
+    while not probe_parent.exists():
+        probe_parent = probe_parent.parent
+    if not os.access(probe_parent, os.W_OK) or (out_dir.exists() and not out_dir.is_dir()):
+        raise OutputError(f"{out_dir}: output folder is not writable")
