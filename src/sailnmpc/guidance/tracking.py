@@ -24,6 +24,7 @@ from sailnmpc.guidance.zigzag import (
     zigzag_heading,
     zigzag_speed,
 )
+from sailnmpc.model.dynamics import wrap_angle
 
 
 class ConstantSpeedLimit:
@@ -46,7 +47,9 @@ class GuidanceDiagnostics:
     ``speed_mps`` is U_d (total speed, m/s), ``u_max_mps`` the limit used, ``beta_rad`` the
     guarded drift angle, ``psi_tw_rad`` the (possibly filtered) wind direction used,
     ``leg`` the active leg, ``saturated`` / ``clipped`` the LOS saturated-speed law and the
-    no-go clip, ``tacking`` True while a zigzag tack is not yet complete.
+    no-go clip, ``tacking`` True while a zigzag tack is not yet complete, ``through_wind``
+    True when the shortest turn from the current heading to psi_d passes through the wind
+    direction psi_tw (a tack in any mode; where [A13] suspends the no-go constraint).
     """
 
     t_s: float
@@ -58,6 +61,7 @@ class GuidanceDiagnostics:
     saturated: bool
     clipped: bool
     tacking: bool
+    through_wind: bool
 
 
 class TrajectoryGuidance:
@@ -174,8 +178,10 @@ class TrajectoryGuidance:
             speed, psi_d = cmd.speed_mps, cmd.heading_rad
             mode, saturated, clipped, tacking = self.MODE_LOS, cmd.saturated, cmd.clipped, False
 
+        rel = wrap_angle(psi - psi_tw)
+        through = rel * (rel + wrap_angle(psi_d - psi)) < 0.0
         self.last = GuidanceDiagnostics(
-            t, path.leg, speed, u_max, beta, psi_tw, saturated, clipped, tacking
+            t, path.leg, speed, u_max, beta, psi_tw, saturated, clipped, tacking, through
         )
         return Reference(
             u_mps=speed * math.cos(beta),

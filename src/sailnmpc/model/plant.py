@@ -3,7 +3,8 @@
 The plant integrates :func:`sailnmpc.model.dynamics.rhs` (the same expression the
 controllers use) with fixed-step RK4 at ``internal_step_s`` (default 0.01 s, spec [A26])
 under a zero-order hold on the actuator rates and on the wind over one control sample.
-The whole sample (all sub-steps) is one compiled CasADi Function call.
+The whole sample (all sub-steps) is one CasADi Function, compiled to C and cached
+(:mod:`sailnmpc.codegen`), called through a zero-copy buffer.
 
 Actuator limits of paper Table 1 are enforced here, whatever a controller asks: the
 rates are clipped to their bounds and then reduced so that the angles cannot leave their
@@ -17,9 +18,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.control.base import WindSample
 from sailnmpc.model.dynamics import N_INPUT, N_SIM_STATE, S, casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
+
+_ANGLES = [S.DS, S.DR]
 
 
 @dataclass(frozen=True)
@@ -81,25 +85,38 @@ class Plant:
         self.config = config
         substeps = max(1, round(config.sample_time_s / config.internal_step_s))
         self.substeps = substeps
-        self._step = build_sample_map(boat, config.sample_time_s, substeps, config.method)
+        step = build_sample_map(boat, config.sample_time_s, substeps, config.method)
+        self._step = BufferedFunction(compiled(step))
         self._angle_max = np.array([limits.sail_max_rad, limits.rudder_max_rad])
-        self._rate_max = np.array([limits.sail_rate_max_radps, limits.rudder_rate_max_radps])
 
     def limit_rates(self, state: np.ndarray, rates: np.ndarray) -> np.ndarray:
         """Clip the commanded rates (rad/s) to Table 1's rate and angle limits."""
         dt = self.config.sample_time_s
-        angles = state[[S.DS, S.DR]]
-        w = np.clip(np.asarray(rates, dtype=float), -self._rate_max, self._rate_max)
-        lo = (-self._angle_max - angles) / dt
-        hi = (self._angle_max - angles) / dt
-        return np.minimum(np.maximum(w, np.minimum(lo, 0.0)), np.maximum(hi, 0.0))
+        lim = self.limits
+        out = np.empty(2)
+        for i, (angle, amax, wmax) in enumerate(
+            (
+                (state[S.DS], lim.sail_max_rad, lim.sail_rate_max_radps),
+                (state[S.DR], lim.rudder_max_rad, lim.rudder_rate_max_radps),
+            )
+        ):
+            w = min(max(float(rates[i]), -wmax), wmax)
+            lo = min((-amax - angle) / dt, 0.0)
+            hi = max((amax - angle) / dt, 0.0)
+            out[i] = min(max(w, lo), hi)
+        return out
 
     def step(self, state: np.ndarray, rates: np.ndarray, wind: WindSample) -> np.ndarray:
         """Advance ``state`` by one control sample; returns the new state and never
         modifies the input. ``rates`` are clipped by :meth:`limit_rates` first."""
-        w = self.limit_rates(state, rates)
-        nxt = np.asarray(self._step(state, w, wind.speed_mps, wind.from_rad)).ravel()
-        nxt[[S.DS, S.DR]] = np.clip(nxt[[S.DS, S.DR]], -self._angle_max, self._angle_max)
+        fn = self._step
+        fn.inputs[0][:] = state
+        fn.inputs[1][:] = self.limit_rates(state, rates)
+        fn.inputs[2][0] = wind.speed_mps
+        fn.inputs[3][0] = wind.from_rad
+        fn()
+        nxt = fn.outputs[0].copy()
+        nxt[_ANGLES] = np.clip(nxt[_ANGLES], -self._angle_max, self._angle_max)
         return nxt
 
     def applied_rates(self, state: np.ndarray, rates: np.ndarray) -> np.ndarray:

@@ -206,6 +206,7 @@ def _solver_options() -> dict[str, Any]:
         "ipopt.sb": "yes",
         "ipopt.tol": 1e-10,
         "ipopt.max_iter": 300,
+        "ipopt.honor_original_bounds": "yes",
         "print_time": False,
     }
 
@@ -302,6 +303,10 @@ def compute_polar(
             best = np.array([0.0, 0.0, 0.0, -min(t, limits.sail_max_rad), 0.0])
         sols[i] = best
         prev = best.copy()
+    # head to wind the best steady state is at rest with the sail feathered (remove IPOPT noise,
+    # so that the mirrored polar is continuous through TWA = 0)
+    if twa[0] == 0.0 and sols[0, 0] < 1e-6:
+        sols[0] = 0.0
 
     pol = Polar(
         wind_speed_mps=float(wind_speed_mps),

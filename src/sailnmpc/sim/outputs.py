@@ -50,8 +50,15 @@ def atomic_output_dir(out_dir: Path) -> Iterator[Path]:
 def check_writable(out_dir: Path) -> None:
     """Fail early (before a long run) if ``out_dir`` cannot be created or written."""
     out_dir = Path(out_dir)
-    probe_parent = out_dir if out_dir.is_dir() else out_dir.resolve().parent
-    while not probe_parent.exists():
-        probe_parent = probe_parent.parent
-    if not os.access(probe_parent, os.W_OK) or (out_dir.exists() and not out_dir.is_dir()):
-        raise OutputError(f"{out_dir}: output folder is not writable")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"{out_dir}: exists and is not a folder")
+    probe = out_dir.resolve()
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"{out_dir}: cannot create output folder ({probe} is not a folder)")
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as err:
+        raise OutputError(f"{out_dir}: output folder is not writable: {err.strerror}") from None

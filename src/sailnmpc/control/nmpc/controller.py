@@ -13,10 +13,13 @@ At every control sample the controller
    warm-started from the shifted previous solution and applies the first input, clipped to
    the rate bounds of Table 1.
 
-Solver failures never raise. The command then carries the next input of the shifted previous
-plan (zero rates if there is none) and ``status = "fallback:<solver word>"`` (for example
-``"fallback:maxiter"``); the shifted plan becomes the new plan, so consecutive failures walk
-along the last good plan.
+Command status words: ``"ok"`` (or ``"acceptable"``, IPOPT's acceptable-level convergence)
+when the primary problem (roll bound hard from stage ``roll_hard_from_stage``) is solved;
+``"soft"`` when it failed and the retry with every soft constraint relaxed (spec [A12])
+succeeded. Solver failures never raise: when both fail, the command carries the next input of
+the shifted previous plan (zero rates if there is none) and
+``status = "fallback:<primary word>+<retry word>"`` (e.g. ``"fallback:maxiter+infeasible"``);
+the shifted plan becomes the new plan, so consecutive failures walk along the last good plan.
 """
 
 from __future__ import annotations
@@ -130,15 +133,21 @@ class NmpcController:
             fallback = tr.shift(self._plan)
 
         result = self.solver.solve(p, guess, lam_g, lam_x)
+        status = result.status
+        if not result.success:  # retry with every soft constraint relaxed (spec [A12])
+            retry = self.solver.solve(p, guess, soft=True)
+            retry.solve_time_s += result.solve_time_s
+            retry.iterations += result.iterations
+            result = retry
+            status = "soft" if retry.success else f"{status}+{retry.status}"
         self.last_result = result
         if result.success:
             plan = result.w
             self._lam_g, self._lam_x = result.lam_g, result.lam_x
-            status = result.status
         else:
             plan = fallback
             self._lam_g = self._lam_x = None
-            status = f"fallback:{result.status}"
+            status = f"fallback:{status}"
 
         if plan is None:  # first sample failed: no plan to fall back on
             rates = np.zeros(N_INPUT)

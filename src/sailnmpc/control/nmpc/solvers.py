@@ -82,8 +82,10 @@ class NmpcSolver(Protocol):
         w0: np.ndarray,
         lam_g0: np.ndarray | None = None,
         lam_x0: np.ndarray | None = None,
+        soft: bool = False,
     ) -> SolveResult:
-        """Solve the NLP for parameters ``p`` from the initial guess ``w0``."""
+        """Solve the NLP for parameters ``p`` from the initial guess ``w0``; ``soft=True``
+        relaxes every soft constraint (bounds ``Transcription.ubw_soft``)."""
 
 
 class IpoptSolver:
@@ -143,6 +145,7 @@ class IpoptSolver:
         nlp = {"x": tr.w, "p": tr.p, "f": tr.objective, "g": tr.g}
         self._solver = ca.nlpsol("nmpc_ipopt", "ipopt", nlp, opts)
         self._lbw, self._ubw = ca.DM(tr.lbw), ca.DM(tr.ubw)
+        self._ubw_soft = ca.DM(tr.ubw_soft)
         self._lbg, self._ubg = ca.DM(tr.lbg), ca.DM(tr.ubg)
 
     def solve(
@@ -151,14 +154,19 @@ class IpoptSolver:
         w0: np.ndarray,
         lam_g0: np.ndarray | None = None,
         lam_x0: np.ndarray | None = None,
+        soft: bool = False,
     ) -> SolveResult:
-        """One IPOPT solve; never raises on solver failure (status word instead)."""
-        w0 = np.clip(np.asarray(w0, dtype=float), self.tr.lbw, self.tr.ubw)
+        """One IPOPT solve; never raises on solver failure (status word instead).
+
+        ``soft=True`` uses the fully soft bounds ``Transcription.ubw_soft`` (spec [A12]).
+        """
+        ubw = self.tr.ubw_soft if soft else self.tr.ubw
+        w0 = np.clip(np.asarray(w0, dtype=float), self.tr.lbw, ubw)
         args = {
             "x0": w0,
             "p": np.asarray(p, dtype=float),
             "lbx": self._lbw,
-            "ubx": self._ubw,
+            "ubx": self._ubw_soft if soft else self._ubw,
             "lbg": self._lbg,
             "ubg": self._ubg,
         }

@@ -87,6 +87,13 @@ class NmpcSettings:
         Exact-penalty weights rho1, rho2 of the soft constraints (spec [A12]).
     no_go_half_rad : float or None
         Half-width of the no-go zone (rad); ``None`` takes ``Limits.no_go_half_rad``.
+    roll_hard_from_stage : int
+        The roll bound |phi_k| <= 25 deg is hard (its slack is bounded to 0) for stages
+        ``k >= roll_hard_from_stage`` and soft before. Stages 1 and 2 must stay soft: with
+        the Euler model phi_1 and phi_2 are fixed by x0 alone, so a small plant overshoot
+        would make them infeasible. ``horizon + 1`` gives the spec's fully soft bound
+        ([A12]); back-ends retry with that bound when the primary solve fails. Default 3:
+        with the soft bound and rho1 = 10 the initial turn of Scenario 1 heels to 27-31 deg.
     solver : str
         Back-end name (see :mod:`sailnmpc.control.nmpc.solvers`).
     max_iter : int
@@ -104,6 +111,7 @@ class NmpcSettings:
     slack_linear: float = 10.0
     slack_quadratic: float = 1e3
     no_go_half_rad: float | None = None
+    roll_hard_from_stage: int = 3
     solver: str = "ipopt"
     max_iter: int = 150
     tol: float = 1e-8
@@ -122,6 +130,8 @@ class NmpcSettings:
             raise ValueError("controller.integrator: expected 'euler' or 'rk4'")
         if self.slack_linear < 0 or self.slack_quadratic <= 0:
             raise ValueError("controller.slack_*: need slack_linear >= 0, slack_quadratic > 0")
+        if not isinstance(self.roll_hard_from_stage, int) or self.roll_hard_from_stage < 1:
+            raise ValueError("controller.roll_hard_from_stage: must be an integer >= 1")
         if self.max_iter < 1 or not self.tol > 0:
             raise ValueError("controller.max_iter/tol: must be positive")
 
@@ -168,7 +178,10 @@ class Transcription:
     g, lbg, ubg : casadi.SX, numpy.ndarray, numpy.ndarray
         Constraints and their bounds (equalities have ``lbg == ubg == 0``).
     lbw, ubw : numpy.ndarray
-        Simple bounds on ``w`` (hard actuator angle and rate limits, slacks >= 0).
+        Simple bounds on ``w`` (hard actuator angle and rate limits, slacks >= 0, roll
+        slacks of stages >= ``roll_hard_from_stage`` fixed to 0).
+    ubw_soft : numpy.ndarray
+        Upper bounds with every slack free (all soft constraints soft, spec [A12]).
     idx_x, idx_u, idx_s : numpy.ndarray
         Integer index arrays of shape (N+1, 8), (N, 2) and (N+1, 3) into ``w``
         (row 0 of ``idx_s`` is -1: stage 0 has no slacks).
@@ -234,6 +247,9 @@ class Transcription:
         rate_max = np.array([limits.sail_rate_max_radps, limits.rudder_rate_max_radps])
         for k in range(n):
             lbw[idx_u[k]], ubw[idx_u[k]] = -rate_max, rate_max
+        self.ubw_soft = ubw.copy()
+        for k in range(settings.roll_hard_from_stage, n + 1):
+            ubw[idx_s[k, 1]] = 0.0
         self.lbw, self.ubw = lbw, ubw
         self.rate_max = rate_max
 

@@ -1,0 +1,85 @@
+"""C code generation for CasADi Functions, compiled once and cached on disk.
+
+:func:`compiled` turns a CasADi Function into an equivalent one backed by generated C,
+compiled with the system C compiler (``cc``, or ``$CC``) and cached under
+``$SAILNMPC_CACHE`` (default ``~/.cache/sailnmpc``), keyed by a hash of the generated code,
+so the compile cost is paid once per boat/horizon configuration. Without a compiler, or
+with ``SAILNMPC_NO_CODEGEN=1``, the original (interpreted) Function is returned.
+
+:class:`BufferedFunction` evaluates a Function through CasADi's zero-copy buffer interface
+(NumPy arrays bound once), which removes most of the per-call Python overhead.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+
+def cache_dir() -> Path:
+    """Folder of compiled functions (``$SAILNMPC_CACHE`` or ``~/.cache/sailnmpc``)."""
+    return Path(os.environ.get("SAILNMPC_CACHE", Path.home() / ".cache" / "sailnmpc"))
+
+
+def _compiler() -> str | None:
+    if os.environ.get("SAILNMPC_NO_CODEGEN"):
+        return None
+    return shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+
+
+def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> ca.Function:
+    """A compiled equivalent of ``fun`` (or ``fun`` itself when no compiler is available)."""
+    cc = _compiler()
+    if cc is None:
+        return fun
+    name = fun.name()
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    gen.add(fun)
+    code = gen.dump()
+    key = hashlib.sha256((code + " ".join(flags) + ca.__version__).encode()).hexdigest()[:20]
+    folder = cache_dir()
+    lib = folder / f"{name}_{key}.so"
+    if not lib.exists():
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=folder) as tmp:
+                src = Path(tmp) / f"{name}.c"
+                src.write_text(code)
+                out = Path(tmp) / "lib.so"
+                subprocess.run(
+                    [cc, *flags, "-fPIC", "-shared", str(src), "-o", str(out), "-lm"],
+                    check=True,
+                    capture_output=True,
+                )
+                os.replace(out, lib)
+        except (OSError, subprocess.CalledProcessError):
+            return fun
+    return ca.external(name, str(lib))
+
+
+class BufferedFunction:
+    """Zero-copy evaluation of a dense CasADi Function.
+
+    ``inputs[i]`` and ``outputs[j]`` are NumPy arrays bound to the Function's arguments and
+    results; fill the inputs in place, call the object, read the outputs.
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        self.fun = fun
+        self.inputs = [np.zeros(fun.numel_in(i)) for i in range(fun.n_in())]
+        self.outputs = [np.zeros(fun.numel_out(j)) for j in range(fun.n_out())]
+        self._buf, self._eval = fun.buffer()
+        for i, arr in enumerate(self.inputs):
+            self._buf.set_arg(i, memoryview(arr))
+        for j, arr in enumerate(self.outputs):
+            self._buf.set_res(j, memoryview(arr))
+
+    def __call__(self) -> None:
+        self._eval()
