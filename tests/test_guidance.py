@@ -26,21 +26,8 @@ DEG = math.pi / 180.0
 COMB = [(1000.0, 1.0, math.pi / 2), (1000.0, 0.5, 0.0), (1000.0, 1.0, -math.pi / 2)]
 
 
-def kinematic_run(
-    legs,
-    wind_from,
-    t_end,
-    start=(0.0, 0.0),
-    psi0=0.0,
-    u0=0.5,
-    leeway=0.0,
-    rate=10 * DEG,
-    tau_u=3.0,
-    params=None,
-    noise=0.0,
-    seed=0,
-    dt=0.1,
-):
+def kinematic_run(legs, wind_from, t_end, start=(0.0, 0.0), psi0=0.0, u0=0.5, leeway=0.0,
+                  rate=10 * DEG, tau_u=3.0, params=None, noise=0.0, seed=0, dt=0.1):  # fmt: skip
     """Point-mass "boat": heading rate-limited towards psi_d, total speed a first-order lag
     towards U_d = u_d / cos(beta), constant leeway angle; returns the guidance and a log
     [t, x_e, y_e, mode, tack, psi]."""

@@ -120,6 +120,9 @@ def test_mirror_symmetry_and_wrapping(polar: Polar) -> None:
     assert polar.speed_at(t - 4.0 * math.pi) == pytest.approx(polar.speed_at(t), abs=1e-12)
     assert polar.speed_at(2.0 * math.pi - t) == pytest.approx(polar.speed_at(t), abs=1e-12)
     assert isinstance(polar.speed_at(t), float)
+    # dead downwind maps onto +180 deg from either side (no spurious flip of the sail)
+    for b in (math.pi, -math.pi, 3.0 * math.pi):
+        assert polar.sail_at(b) == polar.sail_rad[-1]
     # interpolation between grid points
     mid = 0.5 * (polar.speed_mps[9] + polar.speed_mps[10])
     assert polar.speed_at(math.radians(47.5)) == pytest.approx(mid, abs=1e-12)

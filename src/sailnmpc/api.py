@@ -76,11 +76,11 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
         settle = scen.analysis.settle_s
         m["phases"] = metrics.phase_metrics(result, sched, scen.scenario.duration_s, settle)
         if scen.analysis.steady_from_s is not None:
+            # a shortened run (``--duration``) takes its last quarter as the steady window
+            duration = scen.scenario.duration_s
+            steady_from = min(scen.analysis.steady_from_s, 0.75 * duration)
             m["steady"] = metrics.phase_metrics(
-                result,
-                sched[-1:],
-                scen.scenario.duration_s,
-                scen.analysis.steady_from_s - sched[-1][0],
+                result, sched[-1:], duration, steady_from - sched[-1][0]
             )[0]
     ends = _leg_ends(scen)
     if ends is not None:

@@ -141,7 +141,8 @@ class TrajectoryGuidance:
         """Reference for the sample starting at ``t`` (s) from the 10-entry state
         [u, v, p, r, phi, psi, x, y, delta_s, delta_r] and the current wind."""
         p = self.params
-        u, v, _, _, phi, psi, x, y = state.tolist()[:8]
+        vals = state.tolist() if hasattr(state, "tolist") else list(state)
+        u, v, _, _, phi, psi, x, y = vals[:8]
         path = self.trajectory.sample(t)
         psi_a = path.course_rad
         psi_a_dot = path.course_rate_radps

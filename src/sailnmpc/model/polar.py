@@ -76,7 +76,7 @@ class Polar:
         """Interpolate ``values`` at any angle: wrap to (-pi, pi], mirror ``-TWA`` onto ``TWA``
         and flip the sign of odd quantities (sail, rudder, roll, sway)."""
         a = np.asarray(twa_rad, dtype=float)
-        w = np.remainder(a + np.pi, 2.0 * np.pi) - np.pi  # [-pi, pi)
+        w = np.pi - np.remainder(np.pi - a, 2.0 * np.pi)  # (-pi, pi], like wrap_angle
         out = np.interp(np.abs(w), self.twa_rad, values)
         if odd:
             out = np.where(w < 0.0, -out, out)
@@ -108,8 +108,7 @@ class Polar:
         (m/s): the earth-frame velocity (paper Eq. 2) projected on the wind's from-direction,
         ``u cos(TWA) - v cos(phi) sin(TWA)`` (negative downwind). A lower bound of the best VMG
         over all trims used for :attr:`no_go_half_rad`."""
-        t = self.twa_rad
-        return self.speed_mps * np.cos(t) - self.sway_mps * np.cos(self.roll_rad) * np.sin(t)
+        return _vmg(self.twa_rad, self.speed_mps, self.sway_mps, self.roll_rad)
 
     def u_max(
         self, heading_rad: float, wind: WindSample, cap: float = 3.0, margin: float = 0.9
@@ -282,6 +281,7 @@ def compute_polar(
     lbx, ubx = _bounds(limits)
 
     grid_deg = np.arange(0.0, 180.0, twa_step_deg)
+    grid_deg = grid_deg[grid_deg < 180.0 - 1e-9]
     twa = np.radians(np.append(grid_deg, 180.0))
     sols = np.zeros((twa.size, 5))
     prev: np.ndarray | None = None
@@ -299,8 +299,8 @@ def compute_polar(
             x = np.asarray(res["x"]).ravel()
             if best is None or _better(x, best):
                 best = x
-        if best is None:  # cannot happen in practice: a feathered sail at rest is feasible
-            best = np.array([0.0, 0.0, 0.0, -min(t, limits.sail_max_rad), 0.0])
+        if best is None:  # not seen in practice: at rest with the sail feathered is steady
+            best = np.array([0.0, 0.0, 0.0, math.remainder(-t, math.pi), 0.0])
         sols[i] = best
         prev = best.copy()
     # head to wind the best steady state is at rest with the sail feathered (remove IPOPT noise,
@@ -308,7 +308,10 @@ def compute_polar(
     if twa[0] == 0.0 and sols[0, 0] < 1e-6:
         sols[0] = 0.0
 
-    pol = Polar(
+    vmg = _vmg(twa, sols[:, 0], sols[:, 1], sols[:, 2])
+    k = int(np.argmax(np.where(twa < math.pi / 2, vmg, -np.inf)))
+    refined = _best_vmg_angle(bp, limits, wind_speed_mps, sols[k], float(twa[k]))
+    return Polar(
         wind_speed_mps=float(wind_speed_mps),
         twa_rad=twa,
         speed_mps=sols[:, 0],
@@ -316,22 +319,13 @@ def compute_polar(
         rudder_rad=sols[:, 4],
         roll_rad=sols[:, 2],
         sway_mps=sols[:, 1],
-        no_go_half_rad=0.0,
+        no_go_half_rad=refined if refined is not None else float(twa[k]),
     )
-    vmg = pol.vmg_mps()
-    k = int(np.argmax(np.where(twa < math.pi / 2, vmg, -np.inf)))
-    refined = _best_vmg_angle(bp, limits, wind_speed_mps, sols[k], float(twa[k]))
-    no_go = refined if refined is not None else float(twa[k])
-    return Polar(
-        wind_speed_mps=pol.wind_speed_mps,
-        twa_rad=pol.twa_rad,
-        speed_mps=pol.speed_mps,
-        sail_rad=pol.sail_rad,
-        rudder_rad=pol.rudder_rad,
-        roll_rad=pol.roll_rad,
-        sway_mps=pol.sway_mps,
-        no_go_half_rad=no_go,
-    )
+
+
+def _vmg(twa: Any, u: Any, v: Any, phi: Any) -> Any:
+    """Velocity made good towards a wind from north on heading ``twa`` (paper Eq. 2), m/s."""
+    return u * np.cos(twa) - v * np.cos(phi) * np.sin(twa)
 
 
 def _better(x: np.ndarray, best: np.ndarray) -> bool:

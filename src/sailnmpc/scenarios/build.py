@@ -20,15 +20,6 @@ from sailnmpc.model.plant import Plant, PlantConfig
 from sailnmpc.scenarios import schema
 from sailnmpc.sim.loop import Setup
 
-#: paper Table 4 / 8 NMPC weights (spec 4.2), used when a scenario omits them
-PAPER_NMPC_P = (5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0)
-PAPER_NMPC_Q = (0.0, 1e-4)
-#: paper Table 2 MPC weights (spec 7.1)
-PAPER_MPC_P = (25.0, 10.0, 0.0, 0.0, 5.0, 10.0, 0.0, 10.0)
-PAPER_MPC_Q = (0.0, 1e-4)
-PAPER_MPC_R = (5.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 10.0)
-
-
 def boat_params(section: Any) -> BoatParams:
     """Boat preset with the scenario's overrides applied."""
     overrides = {k: v for k, v in section.model_dump().items() if k != "preset" and v is not None}
