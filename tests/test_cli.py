@@ -200,3 +200,24 @@ def test_shipped_scenarios_validate():
     assert {"paper-constant-wind", "paper-variable-wind", "paper-comb"} <= set(names)
     for path in names.values():
         assert load_scenario_file(Path(path)).scenario.duration_s > 0
+
+
+def test_polar_command_writes_json_and_png(tmp_path, capsys):
+    out = tmp_path / "polar"
+    assert main(["polar", "--wind-speed", "12", "--out", str(out)]) == 0
+    data = json.loads((out / "polar.json").read_text())
+    assert data["wind_speed_mps"] == 12.0
+    assert 30.0 <= data["no_go_half_angle_deg"] <= 60.0
+    twa = [p["twa_deg"] for p in data["points"]]
+    assert twa[0] == 0.0 and twa[-1] == 180.0
+    assert {"twa_deg", "speed_mps", "sail_deg", "roll_deg"} <= set(data["points"][0])
+    assert data["points"][0]["speed_mps"] < 0.05  # head to wind: no speed
+    assert (out / "polar.png").stat().st_size > 10_000
+    assert "no-go" in capsys.readouterr().out.lower()
+
+
+def test_polar_command_rejects_bad_wind_speed(tmp_path, capsys):
+    code = main(["polar", "--wind-speed", "nan", "--out", str(tmp_path / "p")])
+    err = capsys.readouterr().err
+    assert code == 2 and "--wind-speed" in err and err.count("\n") == 1
+    assert not (tmp_path / "p").exists()
