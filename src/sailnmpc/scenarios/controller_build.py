@@ -35,9 +35,14 @@ def nmpc_controller(
             integrator=section.integrator,
             solver=section.solver,
         )
-        return NmpcController(boat, lim, settings)
+        nmpc = NmpcController(boat, lim, settings)
     except ValueError as err:
         raise ScenarioError(str(err).splitlines()[0]) from None
+    if section.speed_integral_per_s > 0.0:
+        from sailnmpc.control.offset import OffsetFreeSpeed, SpeedIntegral
+
+        return OffsetFreeSpeed(nmpc, SpeedIntegral(gain_per_s=section.speed_integral_per_s), dt)
+    return nmpc
 
 
 def mpc_controller(

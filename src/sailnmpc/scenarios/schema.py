@@ -148,6 +148,7 @@ class NmpcSection(_Strict):
     P: Diag8 | None = None
     Q: Diag2 | None = None
     R: Diag8 | None = None
+    speed_integral_per_s: NonNegFloat = 0.1  # offset-free speed (a deviation); 0 = paper
 
 
 class MpcSection(_Strict):

@@ -201,7 +201,9 @@ class IpoptSolver:
 
 def _make_ipopt(tr: Transcription) -> NmpcSolver:
     s = tr.settings
-    return IpoptSolver(tr, max_iter=s.max_iter, tol=s.tol)
+    return IpoptSolver(
+        tr, max_iter=s.max_iter, tol=s.tol, warm_start_multipliers=s.warm_start_multipliers
+    )
 
 
 _REGISTRY: dict[str, Callable[[Transcription], NmpcSolver]] = {"ipopt": _make_ipopt}

@@ -96,6 +96,9 @@ class NmpcSettings:
         with the soft bound and rho1 = 10 the initial turn of Scenario 1 heels to 27-31 deg.
     solver : str
         Back-end name (see :mod:`sailnmpc.control.nmpc.solvers`).
+    warm_start_multipliers : bool
+        Also warm-start the multipliers (IPOPT ``warm_start_init_point``). Fewer iterations
+        on average (median 3 instead of 6 in Scenario 1) but rare long solves; off by default.
     max_iter : int
         Iteration cap of iterative back-ends.
     tol : float
@@ -113,6 +116,7 @@ class NmpcSettings:
     no_go_half_rad: float | None = None
     roll_hard_from_stage: int = 3
     solver: str = "ipopt"
+    warm_start_multipliers: bool = False
     max_iter: int = 150
     tol: float = 1e-8
 

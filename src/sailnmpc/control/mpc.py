@@ -1,0 +1,259 @@
+"""Linear MPC baseline with successive linearisation (paper Section 5.1; spec 7.1).
+
+At every sample the 8-state model ``f`` of spec 2.6 is linearised about the current state and
+zero input, ``A = df/dX``, ``B = df/du``, ``c = f(X(k), 0) - A X(k)`` ([A22]), and the
+prediction is the Euler-discretised affine model
+
+    X_{i+1} = X_i + T (c + A X_i + B U_i),   i = 0..N-1.
+
+The cost is that of Eq. (5) (spec 4.2) with the MPC weights of Table 2, the actuator angle
+and rate bounds of Table 1 are hard, u and phi are soft (slacks, exact penalty rho1 xi +
+rho2 xi^2) and the no-go constraint is dropped. The QP is built once with ``casadi.qpsol``
+(A, B, c, x0, u_d, psi_ref enter as parameters) and solved with qpOASES (default) or OSQP.
+
+The heading reference is unwrapped near the current heading (spec [A11]). The same status
+words and failure handling as the NMPC are used: ``"ok"``; on a failed QP the next input of
+the shifted previous plan is applied with ``status = "fallback:<word>"``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from sailnmpc.control.base import Command, Reference, WindSample
+from sailnmpc.control.nmpc.controller import heading_reference
+from sailnmpc.model.dynamics import CONTROL_STATE, N_CTRL_STATE, N_INPUT, S, casadi_rhs
+from sailnmpc.model.params import BoatParams, Limits
+
+_NX, _NU, _NS = N_CTRL_STATE, N_INPUT, 2  # slacks per stage: xi_u, xi_phi
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """Linear-MPC tuning (SI units, rad).
+
+    Parameters
+    ----------
+    horizon : int
+        Prediction horizon N (paper: 30).
+    sample_time_s : float
+        Discretisation step T (s).
+    P, Q, R : tuple of float
+        Diagonal weights of Eq. (5) (defaults: paper Table 2 MPC,
+        P = diag(25, 10, 0, 0, 5, 10, 0, 10), Q = diag(0, 1e-4),
+        R = diag(5, 0, 0, 0, 0, 10, 0, 10)).
+    slack_linear, slack_quadratic : float
+        Exact-penalty weights rho1, rho2 of the soft u and phi bounds (spec [A12]).
+    qp_solver : str
+        ``"qpoases"`` or ``"osqp"`` (CasADi ``conic`` plugins).
+    """
+
+    horizon: int = 30
+    sample_time_s: float = 0.1
+    P: tuple[float, ...] = (25.0, 10.0, 0.0, 0.0, 5.0, 10.0, 0.0, 10.0)
+    Q: tuple[float, ...] = (0.0, 1e-4)
+    R: tuple[float, ...] = (5.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 10.0)
+    slack_linear: float = 10.0
+    slack_quadratic: float = 1e3
+    qp_solver: str = "qpoases"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.horizon, int) or self.horizon < 1:
+            raise ValueError(f"controller.horizon: must be an integer >= 1, got {self.horizon!r}")
+        if not self.sample_time_s > 0:
+            raise ValueError("controller.sample_time_s: must be > 0")
+        for name, n in (("P", _NX), ("Q", _NU), ("R", _NX)):
+            vals = tuple(float(v) for v in getattr(self, name))
+            if len(vals) != n or any(not math.isfinite(v) or v < 0 for v in vals):
+                raise ValueError(f"controller.{name}: expected {n} finite weights >= 0")
+            object.__setattr__(self, name, vals)
+        if self.slack_linear < 0 or self.slack_quadratic <= 0:
+            raise ValueError("controller.slack_*: need slack_linear >= 0, slack_quadratic > 0")
+        if self.qp_solver not in ("qpoases", "osqp"):
+            raise ValueError("controller.qp_solver: expected 'qpoases' or 'osqp'")
+
+
+def _qp_options(name: str) -> dict:
+    if name == "osqp":
+        return {
+            "error_on_fail": False,
+            "osqp": {
+                "verbose": False,
+                "eps_abs": 1e-7,
+                "eps_rel": 1e-7,
+                "max_iter": 20000,
+                "polish": True,
+            },
+        }
+    return {"error_on_fail": False, "printLevel": "none", "sparse": True, "nWSR": 5000}
+
+
+class LinearMpcController:
+    """Successive-linearisation MPC implementing the ``Controller`` protocol (spec 7.1).
+
+    Parameters
+    ----------
+    boat : BoatParams
+        Prediction-model parameters.
+    limits : Limits
+        Paper Table 1 (hard actuator bounds; soft u and phi bounds).
+    settings : MpcSettings or None
+        Horizon, weights and QP solver.
+
+    Attributes
+    ----------
+    last_plan : tuple of numpy.ndarray or None
+        Predicted states X (N+1, 8) and inputs U (N, 2) of the last applied plan (linear
+        prediction).
+    last_linearisation : tuple of numpy.ndarray or None
+        ``(A, B, c)`` of the last sample.
+    """
+
+    def __init__(
+        self, boat: BoatParams, limits: Limits, settings: MpcSettings | None = None
+    ) -> None:
+        self.settings = MpcSettings() if settings is None else settings
+        self.limits = limits
+        s = self.settings
+        n, dt = s.horizon, s.sample_time_s
+        self.horizon = n
+
+        # Jacobians of the 8-state model at (x, w = 0): f, A, B (spec 7.1)
+        f = casadi_rhs(boat, control_state=True)
+        xs, ws = ca.SX.sym("x", _NX), ca.SX.sym("w", _NU)
+        vw, dw = ca.SX.sym("wind_speed"), ca.SX.sym("wind_from")
+        fx = f(xs, ws, vw, dw)
+        self._lin = ca.Function(
+            "mpc_lin",
+            [xs, vw, dw],
+            [
+                ca.substitute(e, ws, ca.DM.zeros(_NU))
+                for e in (fx, ca.jacobian(fx, xs), ca.jacobian(fx, ws))
+            ],
+        )
+
+        # QP variables: X_0..X_N, U_0..U_{N-1}, slacks of stages 1..N
+        xv = ca.SX.sym("X", _NX, n + 1)
+        uv = ca.SX.sym("U", _NU, n)
+        sv = ca.SX.sym("S", _NS, n)
+        w = ca.vertcat(ca.vec(xv), ca.vec(uv), ca.vec(sv))
+        a_p = ca.SX.sym("A", _NX, _NX)
+        b_p = ca.SX.sym("B", _NX, _NU)
+        c_p = ca.SX.sym("c", _NX)
+        x0_p = ca.SX.sym("x0", _NX)
+        ud_p, psi_p = ca.SX.sym("u_d"), ca.SX.sym("psi_ref")
+        p = ca.vertcat(ca.vec(a_p), ca.vec(b_p), c_p, x0_p, ud_p, psi_p)
+        x_ref = ca.vertcat(ud_p, 0, 0, 0, 0, psi_p, 0, 0)
+
+        pw, qw, rw = (ca.DM(np.array(v)) for v in (s.P, s.Q, s.R))
+        cost = 0
+        g, lbg, ubg = [xv[:, 0] - x0_p], [np.zeros(_NX)], [np.zeros(_NX)]
+        for k in range(n):
+            xk, uk, xn = xv[:, k], uv[:, k], xv[:, k + 1]
+            g.append(xk + dt * (c_p + ca.mtimes(a_p, xk) + ca.mtimes(b_p, uk)) - xn)
+            lbg.append(np.zeros(_NX))
+            ubg.append(np.zeros(_NX))
+            sk = sv[:, k]
+            g.append(ca.vertcat(xn[0] + sk[0], xn[0] - sk[0], xn[4] + sk[1], xn[4] - sk[1]))
+            lbg.append(np.array([limits.u_min_mps, -np.inf, -limits.roll_max_rad, -np.inf]))
+            ubg.append(np.array([np.inf, limits.u_max_mps, np.inf, limits.roll_max_rad]))
+            e = xn - x_ref
+            cost += ca.dot(pw * e, e) + ca.dot(qw * uk, uk)
+            cost += s.slack_linear * ca.sum1(sk) + s.slack_quadratic * ca.sumsqr(sk)
+        e_n = xv[:, n] - x_ref
+        cost += ca.dot(rw * e_n, e_n)
+
+        lbw = -np.inf * np.ones(w.shape[0])
+        ubw = np.inf * np.ones(w.shape[0])
+        nxv = _NX * (n + 1)
+        for k in range(1, n + 1):  # hard actuator angles of Table 1
+            lbw[k * _NX + 6], ubw[k * _NX + 6] = -limits.sail_max_rad, limits.sail_max_rad
+            lbw[k * _NX + 7], ubw[k * _NX + 7] = -limits.rudder_max_rad, limits.rudder_max_rad
+        rate_max = np.array([limits.sail_rate_max_radps, limits.rudder_rate_max_radps])
+        lbw[nxv : nxv + _NU * n] = np.tile(-rate_max, n)
+        ubw[nxv : nxv + _NU * n] = np.tile(rate_max, n)
+        lbw[nxv + _NU * n :] = 0.0
+        self._rate_max = rate_max
+        self._bounds = {
+            "lbx": lbw,
+            "ubx": ubw,
+            "lbg": np.concatenate(lbg),
+            "ubg": np.concatenate(ubg),
+        }
+        qp = {"x": w, "p": p, "f": cost, "g": ca.vertcat(*g)}
+        self._qp = ca.qpsol("lin_mpc", s.qp_solver, qp, _qp_options(s.qp_solver))
+        self._nxv, self._n_w = nxv, w.shape[0]
+        self._plan: np.ndarray | None = None
+        self.last_plan: tuple[np.ndarray, np.ndarray] | None = None
+        self.last_linearisation: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def reset(self) -> None:
+        """Forget the previous plan."""
+        self._plan = None
+        self.last_plan = None
+        self.last_linearisation = None
+
+    def linearise(self, x8: np.ndarray, wind: WindSample) -> tuple[np.ndarray, ...]:
+        """``(A, B, c)`` of the affine model about ``(x8, w = 0)`` (spec 7.1; SI, rad)."""
+        f0, a, b = (np.asarray(v) for v in self._lin(x8, wind.speed_mps, wind.from_rad))
+        return a, b, f0.ravel() - a @ np.asarray(x8, dtype=float)
+
+    def _unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n, nxv = self.horizon, self._nxv
+        xs = w[:nxv].reshape(n + 1, _NX)
+        us = w[nxv : nxv + _NU * n].reshape(n, _NU)
+        return xs.copy(), us.copy()
+
+    def _shift(self, w: np.ndarray) -> np.ndarray:
+        xs, us = self._unpack(w)
+        sl = w[self._nxv + _NU * self.horizon :].reshape(self.horizon, _NS)
+        xs = np.vstack([xs[1:], xs[-1:]])
+        us = np.vstack([us[1:], us[-1:]])
+        sl = np.vstack([sl[1:], sl[-1:]])
+        return np.concatenate([xs.ravel(), us.ravel(), sl.ravel()])
+
+    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
+        """Linearise, solve the QP and return the first input (rad/s)."""
+        state = np.asarray(state, dtype=float).ravel()
+        x8 = state[list(CONTROL_STATE)]
+        a, b, c = self.linearise(x8, wind)
+        self.last_linearisation = (a, b, c)
+        psi_ref = heading_reference(float(state[S.PSI]), ref.psi_rad)
+        p = np.concatenate([a.ravel(order="F"), b.ravel(order="F"), c, x8, [ref.u_mps, psi_ref]])
+        fallback = None if self._plan is None else self._shift(self._plan)
+        x_init = np.zeros(self._n_w) if fallback is None else fallback
+        t0 = time.perf_counter()
+        try:
+            sol = self._qp(x0=x_init, p=p, **self._bounds)
+            stats = self._qp.stats()
+            ok = bool(stats.get("success", False))
+            word = "ok" if ok else str(stats.get("return_status", "failed")).split()[0][:24]
+        except RuntimeError:
+            sol, ok, word, stats = None, False, "failed", {}
+        elapsed = time.perf_counter() - t0
+        iters = int(stats.get("iter_count", 0) or 0) if stats else 0
+        w = np.asarray(sol["x"]).ravel() if sol is not None else None
+        if ok and w is not None and np.all(np.isfinite(w)):
+            plan, status, cost = w, "ok", float(sol["f"])
+        else:
+            plan, status, cost = fallback, f"fallback:{word if word != 'ok' else 'nan'}", math.nan
+        if plan is None:
+            rates = np.zeros(_NU)
+            self._plan, self.last_plan = None, None
+        else:
+            self._plan = plan
+            self.last_plan = self._unpack(plan)
+            rates = self.last_plan[1][0]
+        rates = np.clip(rates, -self._rate_max, self._rate_max)
+        return Command(
+            rates_radps=rates,
+            status=status,
+            solve_time_s=elapsed,
+            iterations=iters,
+            cost=cost,
+        )

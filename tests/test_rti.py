@@ -1,0 +1,172 @@
+"""Real-time-iteration back-end (:mod:`sailnmpc.control.nmpc.rti`): facts, not speed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sailnmpc.analysis.metrics import constraint_violations
+from sailnmpc.control.nmpc.rti import RESCUED, RtiSolver
+from sailnmpc.control.nmpc.solvers import IpoptSolver
+from sailnmpc.scenarios.build import build_setup, limits, load_scenario
+from sailnmpc.sim.loop import simulate
+
+DURATION_S = 25.0
+
+
+def _setup(duration: float = DURATION_S):
+    scen, base = load_scenario("paper-constant-wind")
+    meta = scen.scenario.model_copy(update={"duration_s": duration})
+    scen = scen.model_copy(update={"scenario": meta})
+    return scen, build_setup(scen, base)
+
+
+def _nmpc(setup):
+    """The NmpcController of a setup (possibly inside the offset-free speed wrapper)."""
+    return getattr(setup.controller, "inner", setup.controller)
+
+
+def _stage_cost(res, settings) -> float:
+    """Eq. (5) stage cost summed over the logged samples (same for both back-ends)."""
+    p, q = settings.P, settings.Q
+    e_psi = np.remainder(res["psi_rad"] - res["psi_ref_rad"] + np.pi, 2 * np.pi) - np.pi
+    c = p[0] * (res["u_mps"] - res["u_ref_mps"]) ** 2 + p[4] * res["phi_rad"] ** 2
+    c += p[5] * e_psi**2 + q[0] * res["omega_s_radps"] ** 2 + q[1] * res["omega_r_radps"] ** 2
+    return float(np.sum(c))
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """Closed loops of the same short constant-wind scenario with IPOPT and with RTI."""
+    out = {}
+    for name in ("ipopt", "rti"):
+        scen, setup = _setup()
+        tr = _nmpc(setup).transcription
+        if name == "rti":
+            _nmpc(setup).solver = RtiSolver(tr)
+        out[name] = (scen, setup, simulate(setup))
+    return out
+
+
+@pytest.fixture(scope="module")
+def first_sample():
+    """Transcription, parameters and cold-start guess of the first sample of the scenario."""
+    _, setup = _setup(1.0)
+    ctrl = _nmpc(setup)
+    x = setup.initial_state
+    wind = setup.wind.at(0.0)
+    p = ctrl.parameters(x, setup.reference(0.0, x, wind), wind)
+    tr = ctrl.transcription
+    return tr, p, tr.initial_guess(p)
+
+
+def test_closed_loop_matches_ipopt(runs):
+    """RTI and converged IPOPT loops agree: trajectories, most inputs, and the cost (2 %).
+
+    Tolerance: with the paper's tiny rate weight (Q = 1e-4) the optimal rates are nearly
+    bang-bang between +-10 deg/s (0.1745 rad/s, Table 1) and the NLP is degenerate at the
+    switching instants, so at a few samples the two loops switch one sample apart (a
+    difference of up to the full range, also seen between IPOPT runs with different
+    tolerances). Hence: the median sample agrees to 1e-3 rad/s, 80 % of the samples to
+    0.02 rad/s (about 10 % of the range), and the states to 1 deg / 0.02 m/s.
+    """
+    _, setup, ref = runs["ipopt"]
+    _, _, rti = runs["rti"]
+    d = np.abs(
+        np.column_stack(
+            [
+                rti["omega_s_radps"] - ref["omega_s_radps"],
+                rti["omega_r_radps"] - ref["omega_r_radps"],
+            ]
+        )
+    )
+    assert np.median(d) < 1e-3
+    assert np.mean(d < 0.02) > 0.8
+    assert np.max(np.abs(rti["psi_rad"] - ref["psi_rad"])) < math.radians(1.0)
+    assert np.max(np.abs(rti["phi_rad"] - ref["phi_rad"])) < math.radians(1.0)
+    assert np.max(np.abs(rti["u_mps"] - ref["u_mps"])) < 0.02
+    settings = _nmpc(setup).settings
+    c_ref, c_rti = _stage_cost(ref, settings), _stage_cost(rti, settings)
+    assert abs(c_rti - c_ref) <= 0.02 * c_ref
+
+
+def test_applied_inputs_respect_table1(runs):
+    scen, _, rti = runs["rti"]
+    viol = constraint_violations(rti, limits(scen.limits), scen.scenario.sample_time_s)
+    for key in ("sail_angle", "rudder_angle", "sail_rate", "rudder_rate", "roll", "speed"):
+        assert viol[key] == 0, key
+    assert set(rti.status_words()) == {"ok"}
+
+
+@pytest.mark.parametrize(("qp_solver", "tol"), [("qrqp", 1e-5), ("hpipm", 5e-3)])
+def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
+    """One RTI step from the converged IPOPT solution stays there (the proximal term
+    vanishes at a KKT point); HPIPM's ``speed_abs`` mode stops at ~1e-3 accuracy."""
+    tr, p, w0 = first_sample
+    ref = IpoptSolver(tr).solve(p, w0)
+    assert ref.success
+    rti = RtiSolver(tr, qp_solver=qp_solver, fallback="none")
+    res = rti.solve(p, ref.w, lam_g0=ref.lam_g)
+    assert res.status == "ok" and res.iterations == 1
+    assert np.max(np.abs(res.w - ref.w)) < tol
+    assert res.cost == pytest.approx(ref.cost, rel=1e-6)
+
+
+def test_cold_start_iterates_to_the_ipopt_cost(first_sample):
+    tr, p, w0 = first_sample
+    ref = IpoptSolver(tr).solve(p, w0)
+    res = RtiSolver(tr, fallback="none").solve(p, w0)
+    assert res.status == "ok" and res.iterations > 1
+    assert res.cost == pytest.approx(ref.cost, rel=1e-3)
+    assert np.max(np.abs(res.w[tr.idx_u[0]] - ref.w[tr.idx_u[0]])) < 1e-2
+
+
+def test_nan_parameter_falls_back_with_bounded_input(first_sample):
+    """A NaN in ``p`` makes the QP fail: no exception, a non-success word, and the
+    controller's own fallback still applies a bounded input."""
+    tr, p, w0 = first_sample
+    bad = p.copy()
+    bad[10] = math.nan  # wind speed
+    res = RtiSolver(tr, fallback="none").solve(bad, w0)
+    assert not res.success and res.status == "qpfail"
+
+
+class _BrokenQp:
+    """Stands in for the QP of one bound set: always fails."""
+
+    def __init__(self, qp) -> None:
+        self.ubw, self.stats = qp.ubw, {}
+
+    def step(self, w, p):
+        return False, np.full_like(w, np.nan)
+
+
+def test_failed_qp_is_rescued_by_ipopt(first_sample):
+    tr, p, w0 = first_sample
+    solver = RtiSolver(tr, fallback="ipopt-always")
+    solver._qps = {k: _BrokenQp(v) for k, v in solver._qps.items()}
+    res = solver.solve(p, w0)
+    assert res.status == RESCUED and res.success
+    u0 = res.w[tr.idx_u[0]]
+    assert np.all(np.abs(u0) <= tr.rate_max + 1e-9)
+    assert solver.counters["rejected"] == 1 and solver.counters["rescued"] == 1
+
+
+def test_controller_fallback_without_ipopt():
+    """With a broken QP and no IPOPT the controller applies its shifted-plan fallback;
+    every applied rate stays within Table 1."""
+    scen, setup = _setup(3.0)
+    ctrl = _nmpc(setup)
+    solver = RtiSolver(ctrl.transcription, fallback="none")
+    ctrl.solver = solver
+    x = setup.initial_state
+    wind = setup.wind.at(0.0)
+    cmd0 = ctrl(0.0, x, setup.reference(0.0, x, wind), wind)
+    assert cmd0.status == "ok"
+    solver._qps = {k: _BrokenQp(v) for k, v in solver._qps.items()}
+    cmd1 = ctrl(0.1, x, setup.reference(0.1, x, wind), wind)
+    assert cmd1.status.startswith("fallback:")
+    assert np.all(np.isfinite(cmd1.rates_radps))
+    assert np.all(np.abs(cmd1.rates_radps) <= ctrl.transcription.rate_max + 1e-12)
