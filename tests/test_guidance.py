@@ -287,12 +287,12 @@ def test_zigzag_entry_rules():
 def test_zigzag_kinematic_tack_count_matches_geometry():
     # fast point mass on the close-hauled tack from the start: lateral speed U sin(50 deg)
     # with U = U_A / cos(50 deg); tacks at y_e = +-d every 2 d / v_lat after the first at d
-    p = GuidanceParams()
+    p = GuidanceParams(tack_lead_s=0.0)  # the paper switching rule on y_e
     u_a = 0.5
     v_lat = u_a * math.tan(50 * DEG)
     guid, log = kinematic_run(
         [(600.0, u_a, 0.0)], 0.0, 600.0, psi0=50 * DEG, u0=u_a / math.cos(50 * DEG),
-        rate=90 * DEG, tau_u=0.1,
+        rate=90 * DEG, tau_u=0.1, params=p,
     )  # fmt: skip
     assert set(log[:, 3]) == {2.0}
     d = p.corridor_m

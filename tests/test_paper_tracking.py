@@ -30,13 +30,15 @@ def _single_leg(course_deg: float, speed: float, duration: float, wind_from: flo
 
 
 def test_los_drives_cross_track_error_to_zero():
-    # path east at 1 m/s, wind from north; the boat starts 6 m north of the path, on course
-    scen = _single_leg(90.0, 1.0, 80.0, 0.0, {"u_mps": 1.0, "heading_deg": 90.0, "x_m": 6.0})
+    # path east at 1 m/s, wind from north; the boat starts 2 m north of the path, on course
+    # with the sail trimmed to leeward (polar trim at TWA 90 deg: about -43 deg)
+    start = {"u_mps": 1.0, "heading_deg": 90.0, "x_m": 2.0, "sail_deg": -43.0}
+    scen = _single_leg(90.0, 1.0, 80.0, 0.0, start)
     scen = scen.model_copy(update={"wind": scen.wind.model_copy(
         update={"speed_noise_mps": 0.0, "direction_noise_deg": 0.0, "sine_amplitude_mps": 0.0})})
     result, m = run(scen)
     y_e, x_e = result["y_e_m"], result["x_e_m"]
-    assert abs(y_e[0]) == pytest.approx(6.0, abs=1e-9)
+    assert abs(y_e[0]) == pytest.approx(2.0, abs=1e-9)
     late = result.t_s >= 60.0
     assert np.max(np.abs(y_e[late])) < 0.3
     assert np.max(np.abs(x_e[late])) < 0.5
@@ -48,7 +50,7 @@ def test_los_drives_cross_track_error_to_zero():
 @pytest.mark.parametrize("wind_from", [0.0, 200.0])
 def test_zigzag_keeps_the_corridor_upwind(wind_from):
     # an upwind leg (course = wind direction) at 0.5 m/s, corridor d = 10 m
-    start = {"u_mps": 1.0, "heading_deg": wind_from + 50.0}
+    start = {"u_mps": 1.0, "heading_deg": wind_from + 50.0, "sail_deg": -24.0}
     scen = _single_leg(wind_from, 0.5, 150.0, wind_from, start)
     result, m = run(scen)
     d = scen.guidance.corridor_m

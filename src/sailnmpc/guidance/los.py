@@ -35,6 +35,8 @@ class GuidanceParams:
     denom_eps_m2 : singularity guard eps_D of the Lyapunov law (m^2), spec [A14].
     zigzag_cos_min : lower guard of cos(psi_d - psi_A + beta) in the zigzag law, spec 5.3.
     min_tack_interval_s : anti-chattering: minimum time between two tacks (s).
+    tack_lead_s : the zigzag switches side when the cross-track error predicted this far ahead
+        (s) reaches the corridor, ``y_e + tack_lead_s * dy_e/dt`` (0: the paper's rule on y_e).
     tack_complete_tol_rad : a tack counts as complete once the heading is on the commanded side
         of the wind and within this angle of the commanded zigzag heading (rad).
     zigzag_exit_margin_rad : hysteresis for leaving zigzag *within* a leg (wind shifts): leave
@@ -60,6 +62,7 @@ class GuidanceParams:
     denom_eps_m2: float = 1e-3
     zigzag_cos_min: float = 0.2
     min_tack_interval_s: float = 10.0
+    tack_lead_s: float = 3.0
     tack_complete_tol_rad: float = math.radians(20.0)
     zigzag_exit_margin_rad: float = math.radians(5.0)
     zigzag_entry: str = "heading"

@@ -167,7 +167,10 @@ class TrajectoryGuidance:
             zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
 
         if zz.active:
-            sigma = zz.update(t, psi, psi_tw, y_e)
+            cphi = math.cos(phi)
+            x_dot = u * math.cos(psi) - v * cphi * math.sin(psi)
+            y_dot = u * math.sin(psi) + v * cphi * math.cos(psi)
+            sigma = zz.update(t, psi, psi_tw, y_e, -s * x_dot + c * y_dot)
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)
             speed = zigzag_speed(u_a, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)

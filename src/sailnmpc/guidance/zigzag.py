@@ -126,7 +126,9 @@ class ZigzagStateMachine:
         self.sigma = 0
         self.tack_complete = True
 
-    def update(self, t: float, psi_rad: float, psi_tw_rad: float, y_e_m: float) -> int:
+    def update(
+        self, t: float, psi_rad: float, psi_tw_rad: float, y_e_m: float, y_e_rate_mps: float = 0.0
+    ) -> int:
         """Advance the tack logic by one sample and return sigma.
 
         Parameters
@@ -135,6 +137,10 @@ class ZigzagStateMachine:
         psi_rad : measured heading (rad).
         psi_tw_rad : true wind direction, coming from (rad).
         y_e_m : cross-track error (m), > 0 right of the path.
+        y_e_rate_mps : its rate (m/s). With ``tack_lead_s > 0`` the switch uses the predicted
+            error ``y_e + tack_lead_s * y_e_rate`` (a deviation from the paper: the boat keeps
+            drifting outwards while it tacks, so switching on the prediction keeps |y_e|
+            within the corridor).
         """
         p = self.params
         sigma = self.sigma
@@ -144,7 +150,8 @@ class ZigzagStateMachine:
             if side(rel) == sigma and abs(wrap_angle(rel - target)) <= p.tack_complete_tol_rad:
                 self.tack_complete = True
         d = p.corridor_m
-        beyond = y_e_m >= d if sigma > 0 else y_e_m <= -d
+        y_pred = y_e_m + p.tack_lead_s * y_e_rate_mps
+        beyond = y_pred >= d if sigma > 0 else y_pred <= -d
         if beyond and self.tack_complete and t - self.last_switch_t >= p.min_tack_interval_s:
             self.sigma = -sigma
             self.tack_complete = False

@@ -40,6 +40,7 @@ def trajectory_guidance(
             u_min_mps=g.u_min_mps,
             no_go_half_rad=lim.no_go_half_rad,
             min_tack_interval_s=g.min_tack_interval_s,
+            tack_lead_s=g.tack_lead_s,
         )
         legs = [Leg(leg.duration_s, leg.speed_mps, math.radians(leg.course_deg)) for leg in ref.legs]
         trajectory = StraightLegTrajectory(legs, start=(ref.start_x_m, ref.start_y_m))

@@ -213,6 +213,7 @@ class GuidanceSection(_Strict):
     k4: NonNegFloat = 0.05
     u_min_mps: NonNegFloat = 0.3
     min_tack_interval_s: NonNegFloat = 10.0
+    tack_lead_s: NonNegFloat = 3.0  # anticipate the tack (a deviation); 0 = paper's rule
 
 
 class AnalysisSection(_Strict):

@@ -200,7 +200,7 @@ class RtiSolver:
         w = np.clip(np.asarray(w0, dtype=float).ravel(), tr.lbw, qp.ubw)
         ref = p[8:10].copy()
         last, self._last_ref = self._last_ref, ref
-        jump = last is None or (
+        jump = last is not None and (
             abs(ref[1] - last[1]) > self.ref_jump_psi_rad
             or abs(ref[0] - last[0]) > self.ref_jump_u_mps
         )
