@@ -142,7 +142,7 @@ class NmpcSection(_Strict):
     """NMPC settings; omitted weights take the paper's Table 4 values."""
 
     kind: Literal["nmpc"]
-    solver: Literal["ipopt", "rti", "fatrop"] = "ipopt"
+    solver: Literal["ipopt", "rti"] = "rti"
     horizon: Annotated[int, Field(ge=1, le=500)] = 30
     integrator: Literal["euler", "rk4"] = "euler"
     P: Diag8 | None = None

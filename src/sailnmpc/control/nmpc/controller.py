@@ -40,16 +40,23 @@ def heading_reference(psi: float, psi_d: float) -> float:
     return psi + wrap_angle(psi_d - psi)
 
 
-def nogo_active(psi: float, psi_ref: float, wind_from: float) -> float:
+def nogo_active(psi: float, psi_ref: float, wind_from: float, half_rad: float = 0.0) -> float:
     """1.0 if the no-go constraint applies, 0.0 while crossing the wind (spec [A13]).
 
     The constraint is suspended while the current heading and the commanded heading lie on
     different sides of the wind direction (``sign`` of ``wrap(. - psi_tw)``), so that a tack
-    through the no-go zone is possible.
+    through the no-go zone is possible, and (a refinement of [A13]) until the heading has
+    left the zone, ``|wrap(psi - psi_tw)| >= half_rad``: re-enabled as soon as the bow crosses
+    the wind, the penalty drove the NMPC to spin out of the zone as fast as it could, and the
+    boat overshot the new tack by 40-50 deg (paper-comb leg 2). A boat that starts inside the
+    zone (the paper's X0 heads into the wind) is likewise steered out by the heading cost.
     """
-    side_now = np.sign(wrap_angle(psi - wind_from))
+    rel = wrap_angle(psi - wind_from)
+    side_now = np.sign(rel)
     side_ref = np.sign(wrap_angle(psi_ref - wind_from))
-    return 0.0 if side_now != side_ref else 1.0
+    if side_now != side_ref or abs(rel) < half_rad:
+        return 0.0
+    return 1.0
 
 
 class NmpcController:
@@ -112,7 +119,7 @@ class NmpcController:
         x0 = state[list(CONTROL_STATE)]
         psi = float(state[S.PSI])
         psi_ref = heading_reference(psi, ref.psi_rad)
-        nogo_on = nogo_active(psi, psi_ref, wind.from_rad)
+        nogo_on = nogo_active(psi, psi_ref, wind.from_rad, self.transcription.no_go_half_rad)
         self.last_nogo_on = nogo_on
         return self.transcription.parameters(
             x0, ref.u_mps, psi_ref, wind.speed_mps, wind.from_rad, nogo_on

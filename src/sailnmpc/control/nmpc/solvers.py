@@ -34,7 +34,7 @@ _IPOPT_STATUS = {
     "Invalid_Number_Detected": "nan",
 }
 #: status words whose iterate is a usable (locally optimal) solution
-SUCCESS_WORDS = frozenset({"ok", "acceptable"})
+SUCCESS_WORDS = frozenset({"ok", "acceptable", "fallback-ipopt"})
 
 
 @dataclass
@@ -206,7 +206,16 @@ def _make_ipopt(tr: Transcription) -> NmpcSolver:
     )
 
 
-_REGISTRY: dict[str, Callable[[Transcription], NmpcSolver]] = {"ipopt": _make_ipopt}
+def _make_rti(tr: Transcription) -> NmpcSolver:
+    from sailnmpc.control.nmpc.rti import RtiSolver  # rti imports this module
+
+    return RtiSolver(tr)
+
+
+_REGISTRY: dict[str, Callable[[Transcription], NmpcSolver]] = {
+    "ipopt": _make_ipopt,
+    "rti": _make_rti,
+}
 
 
 def available_solvers() -> tuple[str, ...]:

@@ -1,0 +1,73 @@
+"""CLI sub-commands ``report`` and ``animate`` (registered by :mod:`sailnmpc.cli`).
+
+Errors are raised as :class:`~sailnmpc.scenarios.schema.ScenarioError` (bad folder or
+option) or :class:`~sailnmpc.sim.outputs.OutputError` (cannot write), which the CLI's
+``main`` prints as one line with exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+
+def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``sailnmpc report DIR`` to the sub-parsers of the main parser."""
+    sp = subparsers.add_parser(
+        "report", help="(re)write DIR/report.html for a run or compare folder"
+    )
+    sp.add_argument("dir", help="a folder written by `sailnmpc run` or `sailnmpc compare`")
+    sp.set_defaults(fn=cmd_report)
+    return sp
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write the self-contained HTML report of ``args.dir``."""
+    from sailnmpc.analysis.report import write_report
+
+    path = write_report(Path(args.dir))
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+def add_animate_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``sailnmpc animate DIR [--out FILE] [--fps N] ...`` to the sub-parsers."""
+    sp = subparsers.add_parser(
+        "animate", help="animate a run folder seen from above (GIF, and MP4 with ffmpeg)"
+    )
+    sp.add_argument("dir", help="a run folder (with timeseries.csv)")
+    sp.add_argument("--out", help="GIF file (default DIR/animation.gif; MP4 beside it)")
+    sp.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
+    sp.add_argument(
+        "--speedup", type=float, help="seconds of run per second of animation (default: fit)"
+    )
+    sp.add_argument(
+        "--max-frames", type=int, default=300, help="at most this many frames (default 300)"
+    )
+    sp.add_argument("--window", type=float, default=60.0, help="view size in m (default 60)")
+    sp.set_defaults(fn=cmd_animate)
+    return sp
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    """Write the animation of ``args.dir``."""
+    from sailnmpc.analysis.animate import AnimateError, animate
+
+    if not args.window > 0:
+        raise AnimateError(f"--window: expected a value > 0 (got {args.window})")
+    start = time.perf_counter()
+    paths = animate(
+        Path(args.dir),
+        Path(args.out) if args.out else None,
+        fps=args.fps,
+        speedup=args.speedup,
+        max_frames=args.max_frames,
+        window_m=args.window,
+    )
+    took = time.perf_counter() - start
+    for p in paths:
+        print(f"wrote {p} ({p.stat().st_size / 1e6:.2f} MB)")
+    print(f"animation took {took:.1f} s")
+    return 0

@@ -1,0 +1,373 @@
+"""A campaign's run folders and their aggregate: ``campaign.json``, ``campaign.csv``, a text
+report, figures.
+
+Everything is read back from ``DIR/runs/<run-id>/`` (``summary.json``, ``failed.json``,
+``timeseries.csv``), so a resumed campaign aggregates exactly like an uninterrupted one.
+Metric names are flattened with dots, list items numbered from 1: ``legs.1.x_e_mean_m``,
+``constraint_violations.roll``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sailnmpc.campaign.spec import CampaignSpec, RunSpec
+from sailnmpc.sim.outputs import atomic_output_dir
+
+
+def classify(metrics: dict[str, Any], capsize_deg: float) -> tuple[str, str]:
+    """``(status, message)`` of a finished simulation: ok, diverged or capsized."""
+    if not metrics.get("completed", False):
+        return "diverged", str(metrics.get("termination", "did not complete"))
+    roll = float(metrics.get("max_abs_roll_deg", float("nan")))
+    if not roll <= capsize_deg:
+        return "capsized", f"|roll| reached {roll:.1f} deg (capsize beyond {capsize_deg:g} deg)"
+    return "ok", ""
+
+
+def is_done(out: Path, run: RunSpec) -> bool:
+    """A run is done iff ``DIR/runs/<run-id>/summary.json`` exists."""
+    return (Path(out) / "runs" / run.run_id / "summary.json").is_file()
+
+
+def record(out: Path, run: RunSpec, outcome: dict[str, Any]) -> None:
+    """Write one run's files (and ``failed.json`` unless ok) atomically."""
+    with atomic_output_dir(Path(out) / "runs" / run.run_id) as tmp:
+        for name, blob in outcome["files"].items():
+            (tmp / name).write_bytes(blob)
+        if outcome["status"] != "ok":
+            failed = {
+                "run_id": run.run_id,
+                "values": run.values,
+                "seed": run.seed,
+                "status": outcome["status"],
+                "message": outcome["message"],
+            }
+            (tmp / "failed.json").write_text(json.dumps(failed, indent=2, sort_keys=True) + "\n")
+
+
+def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
+    """Nested metrics -> ``{"legs.1.x_e_mean_m": value, ...}`` (scalars only)."""
+    out: dict[str, Any] = {}
+    if isinstance(obj, dict):
+        items = obj.items()
+    elif isinstance(obj, list):
+        items = ((str(i + 1), v) for i, v in enumerate(obj))
+    else:
+        return {prefix: obj} if prefix else {}
+    for k, v in items:
+        out.update(flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+    return out
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def run_entry(out: Path, run: RunSpec) -> dict[str, Any]:
+    """One run's entry: values, seed, status, message and flattened metrics."""
+    folder = Path(out) / "runs" / run.run_id
+    summary = _read_json(folder / "summary.json")
+    failed = _read_json(folder / "failed.json")
+    entry: dict[str, Any] = {"run_id": run.run_id, "values": run.values, "seed": run.seed}
+    if summary is not None:
+        info = summary.get("campaign", {})
+        entry["status"] = info.get("status", "ok")
+        entry["message"] = info.get("message", "")
+        entry["metrics"] = flatten(summary.get("metrics", {}))
+    elif failed is not None:
+        entry.update(status=failed.get("status", "error"), message=failed.get("message", ""))
+        entry["metrics"] = {}
+    else:
+        entry.update(status="missing", message="not run", metrics={})
+    return entry
+
+
+def _numeric(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def distributions(entries: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Per numeric metric over the ``ok`` runs: n, mean, std, min, p5, p50, p95, max."""
+    values: dict[str, list[float]] = {}
+    for e in entries:
+        if e["status"] != "ok":
+            continue
+        for k, v in e["metrics"].items():
+            if _numeric(v):
+                values.setdefault(k, []).append(float(v))
+    out = {}
+    for k in sorted(values):
+        a = np.array(values[k])
+        p5, p50, p95 = np.percentile(a, [5, 50, 95])
+        out[k] = {
+            "n": int(a.size),
+            "mean": float(a.mean()),
+            "std": float(a.std()),
+            "min": float(a.min()),
+            "p5": float(p5),
+            "p50": float(p50),
+            "p95": float(p95),
+            "max": float(a.max()),
+        }
+    return out
+
+
+def totals(entries: list[dict[str, Any]], wall_time_s: float) -> dict[str, Any]:
+    """Counts over all runs: statuses, constraint violations, solver failures, tacks."""
+    status: dict[str, int] = {}
+    for e in entries:
+        status[e["status"]] = status.get(e["status"], 0) + 1
+
+    def total(pattern: str) -> int:
+        rx = re.compile(pattern)
+        return int(
+            sum(
+                v
+                for e in entries
+                for k, v in e["metrics"].items()
+                if rx.fullmatch(k) and _numeric(v)
+            )
+        )
+
+    return {
+        "runs": len(entries),
+        "ok": status.get("ok", 0),
+        "failed": len(entries) - status.get("ok", 0),
+        "status": dict(sorted(status.items())),
+        "constraint_violations": total(r"constraint_violations\..*"),
+        "nogo_violations": total(r"nogo_violations"),
+        "solver_failures": total(r"solver_failures"),
+        "tacks": total(r"legs\.\d+\.tacks"),
+        "wall_time_s": wall_time_s,
+        "run_wall_time_s": float(sum(e["metrics"].get("wall_time_s", 0.0) or 0.0 for e in entries)),
+    }
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.10g}"
+    return str(v)
+
+
+def csv_text(entries: list[dict[str, Any]], keys: list[str]) -> str:
+    """``campaign.csv``: one row per run, variation values, seed, status, every metric."""
+    metric_names = sorted({k for e in entries for k in e["metrics"]})
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["run_id", *keys, "seed", "status", "message", *metric_names])
+    for e in entries:
+        writer.writerow(
+            [e["run_id"], *(_cell(e["values"].get(k)) for k in keys), e["seed"], e["status"]]
+            + [e["message"], *(_cell(e["metrics"].get(m)) for m in metric_names)]
+        )
+    return buf.getvalue()
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_campaign(
+    out: Path, spec: CampaignSpec, runs: list[RunSpec], wall_time_s: float
+) -> dict[str, Any]:
+    """Write ``campaign.json``, ``campaign.csv`` and the figures; returns the aggregate."""
+    out = Path(out)
+    entries = [run_entry(out, r) for r in runs]
+    keys = [v.key for v in spec.variations]
+    agg = {
+        "name": spec.name,
+        "description": spec.description,
+        "variations": [
+            {"key": v.key, "kind": v.kind, "path": v.path, "values": list(v.values)}
+            for v in spec.variations
+        ],
+        "seeds": spec.seeds,
+        "capsize_deg": spec.capsize_deg,
+        "totals": totals(entries, wall_time_s),
+        "distributions": distributions(entries),
+        "runs": entries,
+    }
+    _atomic_text(out / "campaign.json", json.dumps(agg, indent=1, sort_keys=True) + "\n")
+    _atomic_text(out / "campaign.csv", csv_text(entries, keys))
+    if any(e["metrics"] for e in entries):
+        box_figures(out, entries, keys)
+        tracks_figure(out, entries, keys, title=spec.name)
+    return agg
+
+
+def _table9_rows(dist: dict[str, dict[str, float]]) -> list[str]:
+    rows = []
+    legs = sorted({int(m.group(1)) for k in dist if (m := re.match(r"legs\.(\d+)\.", k))})
+    for leg in legs:
+        for name in ("x_e", "y_e", "D"):
+            cells = []
+            for stat in ("max", "mean"):
+                d = dist.get(f"legs.{leg}.{name}_{stat}_m")
+                if d is not None:
+                    cells.append(
+                        f"{stat} {d['mean']:6.2f} +- {d['std']:5.2f} "
+                        f"[p5 {d['p5']:6.2f}, p95 {d['p95']:6.2f}]"
+                    )
+            if cells:
+                rows.append(f"  leg {leg} {name:3s} (m): " + "; ".join(cells))
+    return rows
+
+
+def report_text(agg: dict[str, Any]) -> str:
+    """The text report printed at the end of a sweep."""
+    t = agg["totals"]
+    st = t["status"]
+    lines = [
+        f"campaign {agg['name']}: {t['runs']} runs, {t['ok']} ok, {t['failed']} failed "
+        f"(capsized {st.get('capsized', 0)}, diverged {st.get('diverged', 0)}, "
+        f"errors {st.get('error', 0)}, not run {st.get('missing', 0)})",
+        f"constraint violations (samples, all runs): {t['constraint_violations']}, "
+        f"no-go {t['nogo_violations']}; solver failures {t['solver_failures']}; "
+        f"tacks {t['tacks']}",
+        f"wall time {t['wall_time_s']:.1f} s (simulation loops {t['run_wall_time_s']:.1f} s)",
+    ]
+    dist = agg["distributions"]
+    for key in ("max_abs_roll_deg", "mean_u_mps"):
+        if key in dist:
+            d = dist[key]
+            lines.append(
+                f"  {key}: mean {d['mean']:.3f} +- {d['std']:.3f} "
+                f"[min {d['min']:.3f}, p95 {d['p95']:.3f}, max {d['max']:.3f}]"
+            )
+    rows = _table9_rows(dist)
+    if rows:
+        lines.append("Table 9 spread over the ok runs (mean +- std over runs):")
+        lines += rows
+    failed = [e for e in agg["runs"] if e["status"] != "ok"]
+    for e in failed[:10]:
+        lines.append(f"  failed {e['run_id']}: {e['status']}: {e['message']}")
+    if len(failed) > 10:
+        lines.append(f"  ... and {len(failed) - 10} more (see campaign.csv)")
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------- figures
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def key_metrics(entries: list[dict[str, Any]]) -> list[str]:
+    """Metrics shown in the box plots: roll, speed and each leg's mean distance D."""
+    names = {k for e in entries for k in e["metrics"]}
+    legs = sorted(
+        (k for k in names if re.fullmatch(r"legs\.\d+\.D_mean_m", k)),
+        key=lambda k: int(k.split(".")[1]),
+    )
+    base = ["max_abs_roll_deg", "mean_u_mps"] + (legs or ["distance_m"])
+    return [k for k in base if k in names][:5]
+
+
+def box_figures(out: Path, entries: list[dict[str, Any]], keys: list[str]) -> list[Path]:
+    """``box_<variation>.png``: key metrics of the ok runs grouped by that variation's value
+    (``box_seed.png`` over seeds when nothing else varies)."""
+    plt = _pyplot()
+    ok = [e for e in entries if e["status"] == "ok"]
+    metrics = key_metrics(ok)
+    if not ok or not metrics:
+        return []
+    written = []
+    for key in keys or ["seed"]:
+        groups: dict[Any, list[dict[str, Any]]] = {}
+        for e in ok:
+            groups.setdefault(e["values"].get(key, e["seed"]), []).append(e)
+        labels = list(groups)
+        fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3.8), squeeze=False)
+        for ax, metric in zip(axes[0], metrics, strict=True):
+            data = [[g["metrics"].get(metric, np.nan) for g in groups[v]] for v in labels]
+            data = [[x for x in d if _numeric(x)] for d in data]
+            ax.boxplot(data, tick_labels=[f"{v:g}" if _numeric(v) else str(v) for v in labels])
+            ax.set_title(metric, fontsize=9)
+            ax.set_xlabel(key, fontsize=8)
+            ax.tick_params(axis="x", labelrotation=45, labelsize=7)
+        fig.tight_layout()
+        path = out / f"box_{re.sub(r'[^A-Za-z0-9.+-]', '-', key)}.png"
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def _track(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    try:
+        with path.open() as fh:
+            rows = csv.reader(fh)
+            header = next(rows)
+            ix, iy = header.index("x_m"), header.index("y_m")
+            xy = np.array([(float(r[ix]), float(r[iy])) for r in rows], dtype=float)
+    except (OSError, ValueError, StopIteration):
+        return None
+    return (xy[:, 0], xy[:, 1]) if xy.size else None
+
+
+def tracks_figure(
+    out: Path, entries: list[dict[str, Any]], keys: list[str], title: str = ""
+) -> Path:
+    """``tracks.png``: all runs' tracks overlaid (east right, north up), coloured by the
+    first variation's value; failed runs dashed red."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 7))
+    first = keys[0] if keys else None
+    values = list(dict.fromkeys(e["values"].get(first) for e in entries)) if first else [None]
+    cmap = plt.get_cmap("viridis", max(len(values), 2))
+    shown: set[Any] = set()
+    for e in entries:
+        xy = _track(out / "runs" / e["run_id"] / "timeseries.csv")
+        if xy is None:
+            continue
+        value = e["values"].get(first) if first else None
+        if e["status"] == "ok":
+            label = f"{first}={value:g}" if first and _numeric(value) else (first and str(value))
+            color = cmap(values.index(value))
+            ax.plot(
+                xy[1],
+                xy[0],
+                color=color,
+                lw=0.7,
+                alpha=0.7,
+                label=label if value not in shown else None,
+            )
+            shown.add(value)
+        else:
+            ax.plot(xy[1], xy[0], "r--", lw=0.7, alpha=0.8)
+    ax.set_xlabel("y east (m)")
+    ax.set_ylabel("x north (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"{title}: {len(entries)} runs" if title else f"{len(entries)} runs")
+    if first and shown:
+        ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    path = out / "tracks.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

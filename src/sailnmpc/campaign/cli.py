@@ -1,0 +1,156 @@
+"""``sailnmpc sweep``: robustness campaigns from the command line.
+
+Register with ``add_sweep_parser(sub)`` in :func:`sailnmpc.cli.build_parser`; errors raise
+:class:`~sailnmpc.scenarios.schema.ScenarioError` (one line, exit 2 in ``sailnmpc.cli.main``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from sailnmpc.scenarios.schema import ScenarioError
+
+EPILOG = """\
+examples:
+  sailnmpc sweep paper-comb-robustness --out out/comb-robust
+  sailnmpc sweep my.toml --seeds 8 --rotate 0:360:45 --out out/rot
+  sailnmpc sweep my.toml --seeds 4 --vary boat.mass_kg=200,230,260 --out out/mass
+  sailnmpc sweep my.toml --seeds 4 --mismatch boat.sail_area_m2=0.8,1.0,1.2 --out out/mm
+  sailnmpc sweep my.toml --seeds 16 --dask tcp://scheduler:8786 --out out/big
+
+VALUES is a:b:step (end-exclusive, floats allowed) or a comma list. --vary sets a dotted
+scenario field for plant and controller; --mismatch multiplies the plant's boat parameter
+only (the controller keeps the nominal boat); --rotate turns wind, legs, set-points and
+initial heading together. Runs go to OUT/runs/<run-id>/ as they finish; --resume skips
+runs with a summary.json. Failed runs (exception, divergence, capsize) get failed.json.
+"""
+
+
+def shipped_campaigns() -> dict[str, Path]:
+    """Names and paths of the campaign files shipped with the package."""
+    folder = Path(str(resources.files("sailnmpc.scenarios").joinpath("campaigns")))
+    return {p.stem: p for p in sorted(folder.glob("*.toml"))} if folder.is_dir() else {}
+
+
+def resolve_campaign(name_or_path: str) -> Path | None:
+    """The campaign file meant by ``name_or_path``, or ``None`` if it names a scenario."""
+    from sailnmpc.campaign.spec import is_campaign_file
+
+    path = Path(name_or_path)
+    if path.is_file():
+        return path if is_campaign_file(path) else None
+    return shipped_campaigns().get(name_or_path)
+
+
+def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``sweep`` command to an argparse sub-parsers object."""
+    sp = subparsers.add_parser(
+        "sweep",
+        help="robustness campaign: a scenario over seeds and variations",
+        description="Run a scenario over wind seeds and variations; aggregate the metrics.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sp.add_argument("scenario", help="scenario or campaign file, or a shipped name")
+    sp.add_argument("--seeds", type=int, help="number of wind seeds N (default 1 or the file's)")
+    sp.add_argument("--seed-start", type=int, help="first seed (default 1)")
+    sp.add_argument(
+        "--vary", action="append", default=[], metavar="FIELD=VALUES", help="vary a field"
+    )
+    sp.add_argument("--rotate", metavar="DEGREES", help="rotate the whole scenario (deg)")
+    sp.add_argument(
+        "--mismatch",
+        action="append",
+        default=[],
+        metavar="boat.FIELD=FACTORS",
+        help="scale the plant's boat parameter; the controller keeps the nominal model",
+    )
+    sp.add_argument(
+        "--set", action="append", default=[], metavar="FIELD=VALUE", help="override a field"
+    )
+    sp.add_argument("--out", help="output folder (default out/NAME-sweep)")
+    sp.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sp.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local'")
+    sp.add_argument("--resume", action="store_true", help="skip runs already done in --out")
+    sp.add_argument("--figures", action="store_true", help="write each run's figures too")
+    sp.add_argument("--capsize-deg", type=float, help="|roll| that counts as capsize (60)")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    sp.set_defaults(fn=cmd_sweep)
+    return sp
+
+
+def spec_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`~sailnmpc.campaign.spec.CampaignSpec` an argparse namespace describes."""
+    from sailnmpc.campaign.spec import build_campaign, load_campaign_file, parse_assignment
+
+    if args.capsize_deg is not None and not 0.0 < args.capsize_deg <= 180.0:
+        raise ScenarioError(f"--capsize-deg: expected 0 < deg <= 180 (got {args.capsize_deg})")
+    file_path = resolve_campaign(args.scenario)
+    section = file_dir = None
+    if file_path is not None:
+        section, file_dir = load_campaign_file(file_path)
+    overrides = {}
+    for text in args.set:
+        path, values = parse_assignment(text, "--set")
+        if len(values) != 1:
+            raise ScenarioError(f"--set {path}: expected one value (got {len(values)})")
+        overrides[path] = values[0]
+    if overrides:
+        merged = dict(section.set) if section else {}
+        merged.update(overrides)
+        if section is None:
+            from sailnmpc.campaign.spec import CampaignSection
+
+            section = CampaignSection(scenario=args.scenario, name="")
+        section = section.model_copy(update={"set": merged})
+    return build_campaign(
+        args.scenario,
+        file_section=section,
+        file_dir=file_dir,
+        seeds=args.seeds,
+        seed_start=args.seed_start,
+        vary=args.vary,
+        rotate=args.rotate,
+        mismatch=args.mismatch,
+        figures=True if args.figures else None,
+        capsize_deg=args.capsize_deg,
+    )
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run a campaign; prints the report. Exit 0 when every run was attempted (failed runs
+    are results, counted in the report), 130 on Ctrl-C (finished runs are kept)."""
+    from sailnmpc.campaign.runner import run_campaign
+
+    spec = spec_from_args(args)
+    out = Path(args.out or f"out/{spec.name}-sweep")
+    done = [0]
+
+    def count(run: Any, outcome: Any) -> None:
+        done[0] += 1
+
+    try:
+        agg = run_campaign(
+            spec,
+            out,
+            workers=args.workers,
+            dask=args.dask,
+            resume=args.resume,
+            quiet=args.quiet,
+            on_record=count,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"sailnmpc: interrupted; {done[0]} runs finished in this call are kept in "
+            f"{out}/runs/; continue with --resume",
+            file=sys.stderr,
+        )
+        return 130
+    print(agg["report"])
+    print(f"ran {len(agg['ran'])}, skipped {len(agg['skipped'])} (done before)")
+    print(f"wrote {out}/campaign.json, {out}/campaign.csv")
+    return 0
