@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -140,6 +141,34 @@ def test_default_output_and_speedup(run_dir: Path, monkeypatch: pytest.MonkeyPat
     assert written == [run_dir / "animation.gif"]
     with Image.open(written[0]) as im:
         assert im.n_frames == 16
+
+
+def test_mp4_beside_the_gif_when_ffmpeg_is_on_path(
+    run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    frames = []
+
+    class FakeFFMpegWriter(anim_mod.animation.AbstractMovieWriter):
+        """Stands in for FFMpegWriter: counts the frames, writes a marker file."""
+
+        def __init__(self, fps: float, bitrate: int) -> None:
+            super().__init__(fps=fps, bitrate=bitrate)
+
+        def setup(self, fig: Any, outfile: Any, dpi: Any = None) -> None:
+            super().setup(fig, outfile, dpi)
+
+        def grab_frame(self, **savefig_kwargs: Any) -> None:
+            frames.append(self.fig.canvas.get_width_height())
+
+        def finish(self) -> None:
+            Path(self.outfile).write_bytes(b"fake mp4")
+
+    monkeypatch.setattr(anim_mod.shutil, "which", lambda name: f"/usr/bin/{name}")
+    monkeypatch.setattr(anim_mod.animation, "FFMpegWriter", FakeFFMpegWriter)
+    written = animate(run_dir, tmp_path / "a.gif", fps=8.0, max_frames=5)
+    assert written == [tmp_path / "a.gif", tmp_path / "a.mp4"]
+    assert frames == [(480, 480)] * 5
+    assert (tmp_path / "a.mp4").read_bytes() == b"fake mp4"
 
 
 def test_errors_are_one_line(run_dir: Path, tmp_path: Path) -> None:

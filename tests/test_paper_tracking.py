@@ -15,8 +15,9 @@ from tests.paper_helpers import edited, run
 ACTUATOR_KEYS = ("sail_angle", "rudder_angle", "sail_rate", "rudder_rate")
 
 
-def _single_leg(course_deg: float, speed: float, duration: float, wind_from: float,
-                initial: dict, seed: int = 1):
+def _single_leg(
+    course_deg: float, speed: float, duration: float, wind_from: float, initial: dict, seed: int = 1
+):
     return edited(
         "paper-comb",
         scenario={"duration_s": duration, "seed": seed},
@@ -34,8 +35,17 @@ def test_los_drives_cross_track_error_to_zero():
     # with the sail trimmed to leeward (polar trim at TWA 90 deg: about -43 deg)
     start = {"u_mps": 1.0, "heading_deg": 90.0, "x_m": 2.0, "sail_deg": -43.0}
     scen = _single_leg(90.0, 1.0, 80.0, 0.0, start)
-    scen = scen.model_copy(update={"wind": scen.wind.model_copy(
-        update={"speed_noise_mps": 0.0, "direction_noise_deg": 0.0, "sine_amplitude_mps": 0.0})})
+    scen = scen.model_copy(
+        update={
+            "wind": scen.wind.model_copy(
+                update={
+                    "speed_noise_mps": 0.0,
+                    "direction_noise_deg": 0.0,
+                    "sine_amplitude_mps": 0.0,
+                }
+            )
+        }
+    )
     result, m = run(scen)
     y_e, x_e = result["y_e_m"], result["x_e_m"]
     assert abs(y_e[0]) == pytest.approx(2.0, abs=1e-9)

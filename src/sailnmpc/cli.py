@@ -1,4 +1,4 @@
-"""Command line: ``sailnmpc list | run | compare | polar``.
+"""Command line: ``sailnmpc list | run | compare | polar | report | animate | sweep``.
 
 Every user-facing error is one line on stderr naming the file and field, exit code 2
 (bad input) or 1 (a run that could not finish); ``--debug`` shows the traceback.
@@ -13,6 +13,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from sailnmpc.analysis.cli_extra import add_animate_parser, add_report_parser
+from sailnmpc.campaign.cli import add_sweep_parser
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.outputs import OutputError, check_writable
 
@@ -49,6 +51,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from sailnmpc.analysis import tables
+    from sailnmpc.analysis.report import write_report
     from sailnmpc.api import run_to_dir
     from sailnmpc.scenarios.build import load_scenario
 
@@ -65,6 +68,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
+    write_report(out)
     m = summary["metrics"]
     print(
         f"{scen.scenario.name}: {m['steps']} samples, {m['termination']}, "
@@ -82,6 +86,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     import json
 
     from sailnmpc.analysis import plots, tables
+    from sailnmpc.analysis.report import write_report
     from sailnmpc.api import simulate_scenario, summarize, write_run
     from sailnmpc.scenarios.build import load_scenario
     from sailnmpc.sim.outputs import atomic_output_dir
@@ -112,7 +117,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
             write_run(tmp / name, scen, res, summaries[name])
         plots.compare_figure(results, tmp / "compare.png", title=scen.scenario.name)
         (tmp / "compare.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    if scen.analysis.steady_from_s is not None:
+    write_report(out)
+    if all("steady" in m for m in metrics.values()):
         print(tables.table3(metrics, scen.paper))
     for name, m in metrics.items():
         print(
@@ -164,6 +170,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--wind-speed", type=float, default=12.0, help="true wind speed (m/s)")
     sp.add_argument("--out", default="out/polar", help="output folder")
     sp.set_defaults(fn=cmd_polar)
+    add_report_parser(sub)
+    add_animate_parser(sub)
+    add_sweep_parser(sub)
     return p
 
 

@@ -25,7 +25,7 @@ from matplotlib import animation  # noqa: E402
 
 from sailnmpc.scenarios.schema import ScenarioError  # noqa: E402
 from sailnmpc.sim.log import Result  # noqa: E402
-from sailnmpc.sim.outputs import OutputError  # noqa: E402
+from sailnmpc.sim.outputs import OutputError, check_writable  # noqa: E402
 
 
 class AnimateError(ScenarioError):
@@ -184,17 +184,18 @@ def _outputs(run_dir: Path, out: Path | None) -> tuple[Path, Path | None]:
 
 
 def _save(anim: animation.FuncAnimation, path: Path, writer: animation.AbstractMovieWriter) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+        os.close(fd)
         anim.save(tmp, writer=writer, dpi=100)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except OSError as err:
         raise OutputError(f"{path}: cannot write: {err.strerror or err}") from None
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
 
 
@@ -367,6 +368,7 @@ def animate(
     run_dir = Path(run_dir)
     result, summary = _read_run(run_dir)
     gif, mp4 = _outputs(run_dir, out)
+    check_writable(gif.parent)
     fig, anim = build_animation(result, summary, fps, speedup, max_frames, window_m, boat_scale)
     written = []
     try:

@@ -139,7 +139,7 @@ def leg_metrics(result: Result, leg_ends_s: list[float]) -> list[dict[str, float
         ye = np.abs(result["y_e_m"][mask])
         dist = np.hypot(xe, ye)
         tack = result["tack"][mask]
-        entry: dict[str, float] = {"t_end_s": float(end)}
+        entry: dict[str, float] = {"t_end_s": float(min(end, t[mask][-1] + (t[1] - t[0])))}
         entry.update(_stats(xe, "x_e", "m"))
         entry.update(_stats(ye, "y_e", "m"))
         entry.update(_stats(dist, "D", "m"))

@@ -311,7 +311,7 @@ def box_figures(out: Path, entries: list[dict[str, Any]], keys: list[str]) -> li
             ax.set_xlabel(key, fontsize=8)
             ax.tick_params(axis="x", labelrotation=45, labelsize=7)
         fig.tight_layout()
-        path = out / f"box_{re.sub(r'[^A-Za-z0-9.+-]', '-', key)}.png"
+        path = out / f"box_{re.sub(r'[^A-Za-z0-9._+-]', '-', key)}.png"
         fig.savefig(path, dpi=100)
         plt.close(fig)
         written.append(path)

@@ -15,7 +15,24 @@ times the seeds. Three kinds of variation:
     the factor; the controller (and the guidance's polar) keep the nominal boat.
 
 Every run's scenario is re-validated with :func:`~sailnmpc.scenarios.schema.parse_scenario`
-before anything runs, so a bad field is a one-line :class:`ScenarioError` naming it.
+before anything runs, so a bad field is a one-line :class:`ScenarioError` naming it. Each
+run's ``scenario.seed`` is its seed (and so the wind's: an explicit ``wind.seed`` is dropped).
+
+Campaign files (strict like scenarios: an unknown key is a one-line error)::
+
+    [campaign]
+    scenario = "paper-comb"          # shipped name, or a path relative to this file
+    seeds = 8                        # seeds seed_start .. seed_start + seeds - 1
+    seed_start = 1
+    rotate_deg = [0, 45, 90]         # optional
+    capsize_deg = 60.0               # |roll| beyond this: the run failed (capsized)
+    figures = false                  # each run's PNGs
+    [campaign.set]                   # dotted overrides of the base scenario
+    "scenario.duration_s" = 600.0
+    [campaign.vary]                  # dotted field -> list of values
+    "boat.mass_kg" = [200.0, 230.0]
+    [campaign.mismatch]              # plant boat field -> list of factors
+    "boat.sail_area_m2" = [0.8, 1.0, 1.2]
 """
 
 from __future__ import annotations
@@ -243,7 +260,7 @@ def _fmt(value: Any) -> str:
         return str(value).lower()
     if isinstance(value, float):
         return f"{value:g}"
-    return re.sub(r"[^A-Za-z0-9.+-]", "-", str(value))
+    return re.sub(r"[^A-Za-z0-9._+-]", "-", str(value))
 
 
 def run_id(values: dict[str, Any], seed: int) -> str:
@@ -270,7 +287,7 @@ def _clean(data: dict[str, Any]) -> dict[str, Any]:
 
 
 class CampaignSection(schema._Strict):
-    """The ``[campaign]`` table of a campaign file (see the module docstring)."""
+    """The ``[campaign]`` table of a campaign file (format in the module docstring)."""
 
     name: str = Field(default="", description="defaults to the file's stem")
     description: str = ""

@@ -20,6 +20,7 @@ from sailnmpc.model.plant import Plant, PlantConfig
 from sailnmpc.scenarios import schema
 from sailnmpc.sim.loop import Setup
 
+
 def boat_params(section: Any) -> BoatParams:
     """Boat preset with the scenario's overrides applied."""
     overrides = {k: v for k, v in section.model_dump().items() if k != "preset" and v is not None}

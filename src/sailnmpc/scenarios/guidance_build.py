@@ -42,14 +42,17 @@ def trajectory_guidance(
             min_tack_interval_s=g.min_tack_interval_s,
             tack_lead_s=g.tack_lead_s,
         )
-        legs = [Leg(leg.duration_s, leg.speed_mps, math.radians(leg.course_deg)) for leg in ref.legs]
+        legs = [
+            Leg(leg.duration_s, leg.speed_mps, math.radians(leg.course_deg)) for leg in ref.legs
+        ]
         trajectory = StraightLegTrajectory(legs, start=(ref.start_x_m, ref.start_y_m))
     except ValueError as err:
         raise ScenarioError(str(err).splitlines()[0]) from None
     polar = compute_polar(boat, lim, polar_wind_speed(scen))
     cap = lim.u_max_mps
+    margin = g.polar_margin
 
     def speed_limit(heading_rad: float, wind) -> float:  # noqa: ANN001
-        return polar.u_max(heading_rad, wind, cap=cap)
+        return polar.u_max(heading_rad, wind, cap=cap, margin=margin)
 
     return TrajectoryGuidance(trajectory, params, speed_limit)

@@ -214,6 +214,7 @@ class GuidanceSection(_Strict):
     u_min_mps: NonNegFloat = 0.3
     min_tack_interval_s: NonNegFloat = 10.0
     tack_lead_s: NonNegFloat = 3.0  # anticipate the tack (a deviation); 0 = paper's rule
+    polar_margin: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # U_max = margin * polar ([A15])
 
 
 class AnalysisSection(_Strict):

@@ -27,6 +27,7 @@ def atomic_output_dir(out_dir: Path) -> Iterator[Path]:
     try:
         parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))
+        tmp.chmod(0o755)
     except OSError as err:
         raise OutputError(f"{out_dir}: cannot write output folder: {err.strerror}") from None
     try:
@@ -38,7 +39,7 @@ def atomic_output_dir(out_dir: Path) -> Iterator[Path]:
         else:
             for item in sorted(tmp.iterdir()):
                 target = out_dir / item.name
-                if target.is_dir() and not item.is_dir():
+                if target.is_dir():
                     shutil.rmtree(target)
                 os.replace(item, target)
             tmp.rmdir()
