@@ -18,6 +18,11 @@ from sailnmpc.model.params import Limits
 from sailnmpc.sim.log import Result
 
 _TOL = 1e-9
+#: controller statuses whose applied input came from a successful optimisation: "ok",
+#: IPOPT's "acceptable" level, "soft" (solved with every soft constraint relaxed, spec [A12])
+#: and "fallback-ipopt" (a rejected real-time step replaced by a full IPOPT solve).
+#: Anything else ("fallback:...", "maxiter", ...) applied the shifted previous plan: a failure.
+USABLE_STATUSES = frozenset({"ok", "acceptable", "soft", "fallback-ipopt"})
 
 
 def _stats(values: np.ndarray, prefix: str, unit: str) -> dict[str, float]:
@@ -69,7 +74,10 @@ def basic_metrics(result: Result, lim: Limits, dt: float) -> dict[str, Any]:
     x, y = result["x_m"], result["y_m"]
     solve = result["solve_time_s"]
     words = result.status_words()
-    failures = sum(1 for w in words if w != "ok")
+    counts: dict[str, int] = {}
+    for w in words:
+        counts[w] = counts.get(w, 0) + 1
+    failures = sum(n for w, n in counts.items() if w not in USABLE_STATUSES)
     out: dict[str, Any] = {
         "steps": len(result),
         "completed": result.termination == "completed",
@@ -79,6 +87,7 @@ def basic_metrics(result: Result, lim: Limits, dt: float) -> dict[str, Any]:
         "mean_u_mps": float(np.mean(result["u_mps"])),
         "distance_m": float(np.sum(np.hypot(np.diff(x), np.diff(y)))),
         "solver_failures": failures,
+        "solver_status_counts": counts,
         "solve_time_median_s": float(np.median(solve)),
         "solve_time_p95_s": float(np.percentile(solve, 95)),
         "solve_time_p99_s": float(np.percentile(solve, 99)),

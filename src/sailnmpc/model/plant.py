@@ -23,7 +23,7 @@ from sailnmpc.control.base import WindSample
 from sailnmpc.model.dynamics import N_INPUT, N_SIM_STATE, S, casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
-_ANGLES = [S.DS, S.DR]
+_DS, _DR = int(S.DS), int(S.DR)
 
 
 @dataclass(frozen=True)
@@ -87,23 +87,15 @@ class Plant:
         self.substeps = substeps
         step = build_sample_map(boat, config.sample_time_s, substeps, config.method)
         self._step = BufferedFunction(compiled(step))
-        self._angle_max = np.array([limits.sail_max_rad, limits.rudder_max_rad])
+        self._dt = config.sample_time_s
+        self._sail = (limits.sail_max_rad, limits.sail_rate_max_radps)
+        self._rudder = (limits.rudder_max_rad, limits.rudder_rate_max_radps)
 
     def limit_rates(self, state: np.ndarray, rates: np.ndarray) -> np.ndarray:
         """Clip the commanded rates (rad/s) to Table 1's rate and angle limits."""
-        dt = self.config.sample_time_s
-        lim = self.limits
         out = np.empty(2)
-        for i, (angle, amax, wmax) in enumerate(
-            (
-                (state[S.DS], lim.sail_max_rad, lim.sail_rate_max_radps),
-                (state[S.DR], lim.rudder_max_rad, lim.rudder_rate_max_radps),
-            )
-        ):
-            w = min(max(float(rates[i]), -wmax), wmax)
-            lo = min((-amax - angle) / dt, 0.0)
-            hi = max((amax - angle) / dt, 0.0)
-            out[i] = min(max(w, lo), hi)
+        out[0] = _limit_rate(float(rates[0]), state[_DS], *self._sail, self._dt)
+        out[1] = _limit_rate(float(rates[1]), state[_DR], *self._rudder, self._dt)
         return out
 
     def step(self, state: np.ndarray, rates: np.ndarray, wind: WindSample) -> np.ndarray:
@@ -116,9 +108,19 @@ class Plant:
         fn.inputs[3][0] = wind.from_rad
         fn()
         nxt = fn.outputs[0].copy()
-        nxt[_ANGLES] = np.clip(nxt[_ANGLES], -self._angle_max, self._angle_max)
+        for i, amax in ((_DS, self._sail[0]), (_DR, self._rudder[0])):
+            nxt[i] = min(max(nxt[i], -amax), amax)
         return nxt
 
     def applied_rates(self, state: np.ndarray, rates: np.ndarray) -> np.ndarray:
         """The rates the plant actually applies for a command (for logging)."""
         return self.limit_rates(state, rates)
+
+
+def _limit_rate(w: float, angle: float, amax: float, wmax: float, dt: float) -> float:
+    """Rate ``w`` (rad/s) clipped to ``|w| <= wmax`` and so that ``angle + w dt`` stays in
+    ``[-amax, amax]`` (a rate back towards the range is always allowed)."""
+    w = min(max(w, -wmax), wmax)
+    lo = min((-amax - angle) / dt, 0.0)
+    hi = max((amax - angle) / dt, 0.0)
+    return min(max(w, lo), hi)

@@ -29,7 +29,9 @@ import json
 import math
 import os
 import tempfile
+from bisect import bisect_right
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +41,21 @@ import numpy as np
 from sailnmpc.control.base import WindSample
 from sailnmpc.model.dynamics import CasadiMath, rhs, wrap_angle
 from sailnmpc.model.params import BoatParams, Limits
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _interp(x: float, xp: list[float], fp: list[float]) -> float:
+    """``numpy.interp(x, xp, fp)`` for one float and finite tables (same operations, so the
+    same result)."""
+    if x != x:  # NaN
+        return x
+    j = bisect_right(xp, x) - 1
+    if j < 0:
+        return fp[0]
+    if j >= len(xp) - 1 or xp[j] == x:
+        return fp[j]
+    return (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) * (x - xp[j]) + fp[j]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,9 +89,27 @@ class Polar:
     sway_mps: np.ndarray
     no_go_half_rad: float
 
+    @cached_property
+    def _tables(self) -> tuple[list[float], dict[int, list[float]]]:
+        """The grid and the value columns as Python lists (keyed by ``id`` of the array) for
+        the scalar path of :meth:`_mirrored`."""
+        cols = (self.speed_mps, self.sail_rad, self.rudder_rad, self.roll_rad, self.sway_mps)
+        return self.twa_rad.tolist(), {id(c): c.tolist() for c in cols}
+
     def _mirrored(self, values: np.ndarray, twa_rad: Any, odd: bool) -> Any:
         """Interpolate ``values`` at any angle: wrap to (-pi, pi], mirror ``-TWA`` onto ``TWA``
-        and flip the sign of odd quantities (sail, rudder, roll, sway)."""
+        and flip the sign of odd quantities (sail, rudder, roll, sway).
+
+        A scalar angle takes a plain-Python path (bisection on the grid) that evaluates the
+        same floating-point operations as ``numpy.interp``, so both paths agree exactly.
+        """
+        if isinstance(twa_rad, (int, float)):
+            grid, cols = self._tables
+            col = cols.get(id(values))
+            if col is not None:
+                w = math.pi - (math.pi - float(twa_rad)) % _TWO_PI  # (-pi, pi], as numpy
+                out = _interp(abs(w), grid, col)
+                return -out if odd and w < 0.0 else out
         a = np.asarray(twa_rad, dtype=float)
         w = np.pi - np.remainder(np.pi - a, 2.0 * np.pi)  # (-pi, pi], like wrap_angle
         out = np.interp(np.abs(w), self.twa_rad, values)

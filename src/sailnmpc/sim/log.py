@@ -96,6 +96,28 @@ _STATE_TO_COL = (
 _STATE_IDX = np.array([s for s, _ in _STATE_TO_COL])
 _COL_IDX = np.array([c for _, c in _STATE_TO_COL])
 _INTEGER_COLUMNS = (Col.MODE, Col.TACK, Col.ITERATIONS)
+#: the per-sample scalar columns, in the order :meth:`Log.record` fills them
+_SCALAR_COLS = np.array(
+    [
+        Col.T,
+        Col.OMEGA_S,
+        Col.OMEGA_R,
+        Col.WIND_SPEED,
+        Col.WIND_FROM,
+        Col.U_REF,
+        Col.PSI_REF,
+        Col.X_D,
+        Col.Y_D,
+        Col.X_E,
+        Col.Y_E,
+        Col.MODE,
+        Col.TACK,
+        Col.SOLVE_TIME,
+        Col.STATUS,
+        Col.ITERATIONS,
+        Col.COST,
+    ]
+)
 
 
 @dataclass
@@ -198,30 +220,32 @@ class Log:
         wind: WindSample,
         cmd: Command,
     ) -> None:
-        row = self.data[k]
-        row[Col.T] = t
-        row[_COL_IDX] = state[_STATE_IDX]
-        row[Col.OMEGA_S] = rates[0]
-        row[Col.OMEGA_R] = rates[1]
-        row[Col.WIND_SPEED] = wind.speed_mps
-        row[Col.WIND_FROM] = wind.from_rad
-        row[Col.U_REF] = ref.u_mps
-        row[Col.PSI_REF] = ref.psi_rad
-        row[Col.X_D] = ref.x_d_m
-        row[Col.Y_D] = ref.y_d_m
-        row[Col.X_E] = ref.x_e_m
-        row[Col.Y_E] = ref.y_e_m
-        row[Col.MODE] = ref.mode
-        row[Col.TACK] = ref.tack
-        row[Col.SOLVE_TIME] = cmd.solve_time_s
         code = self._status_code.get(cmd.status)
         if code is None:
             code = len(self.statuses)
             self.statuses.append(cmd.status)
             self._status_code[cmd.status] = code
-        row[Col.STATUS] = code
-        row[Col.ITERATIONS] = cmd.iterations
-        row[Col.COST] = cmd.cost
+        row = self.data[k]
+        row[_COL_IDX] = state[_STATE_IDX]
+        row[_SCALAR_COLS] = (
+            t,
+            rates[0],
+            rates[1],
+            wind.speed_mps,
+            wind.from_rad,
+            ref.u_mps,
+            ref.psi_rad,
+            ref.x_d_m,
+            ref.y_d_m,
+            ref.x_e_m,
+            ref.y_e_m,
+            ref.mode,
+            ref.tack,
+            cmd.solve_time_s,
+            code,
+            cmd.iterations,
+            cmd.cost,
+        )
         self.rows = k + 1
 
     def result(self, **kwargs: Any) -> Result:

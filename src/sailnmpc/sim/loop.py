@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -63,7 +62,7 @@ def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -
         x = plant.step(x, rates, wind)
         if progress is not None:
             progress(k, log)
-        if not all(math.isfinite(v) for v in x):
+        if not np.isfinite(x).all():
             termination = f"non-finite state at t = {t + dt:.1f} s (the model diverged)"
             break
     wall = time.perf_counter() - start

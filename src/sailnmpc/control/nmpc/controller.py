@@ -34,6 +34,13 @@ from sailnmpc.control.nmpc.transcription import NmpcSettings, Transcription
 from sailnmpc.model.dynamics import CONTROL_STATE, N_INPUT, S, wrap_angle
 from sailnmpc.model.params import BoatParams, Limits
 
+_CONTROL_IDX = np.array(CONTROL_STATE, dtype=int)
+
+
+def _sign(x: float) -> float:
+    """``numpy.sign`` of one float (NaN stays NaN)."""
+    return float(x > 0.0) - float(x < 0.0) if x == x else x
+
 
 def heading_reference(psi: float, psi_d: float) -> float:
     """Shortest-turn heading reference unwrapped near ``psi`` (rad, spec [A11])."""
@@ -52,8 +59,8 @@ def nogo_active(psi: float, psi_ref: float, wind_from: float, half_rad: float = 
     zone (the paper's X0 heads into the wind) is likewise steered out by the heading cost.
     """
     rel = wrap_angle(psi - wind_from)
-    side_now = np.sign(rel)
-    side_ref = np.sign(wrap_angle(psi_ref - wind_from))
+    side_now = _sign(rel)
+    side_ref = _sign(wrap_angle(psi_ref - wind_from))
     if side_now != side_ref or abs(rel) < half_rad:
         return 0.0
     return 1.0
@@ -97,6 +104,7 @@ class NmpcController:
             make_solver(self.settings.solver, self.transcription) if solver is None else solver
         )
         self._rate_max = self.transcription.rate_max
+        self._rate_min = -self._rate_max
         self._plan: np.ndarray | None = None
         self._lam_g: np.ndarray | None = None
         self._lam_x: np.ndarray | None = None
@@ -116,7 +124,7 @@ class NmpcController:
     def parameters(self, state: np.ndarray, ref: Reference, wind: WindSample) -> np.ndarray:
         """The NLP parameter vector ``p`` for one sample (spec [A11], [A13], 4.1)."""
         state = np.asarray(state, dtype=float).ravel()
-        x0 = state[list(CONTROL_STATE)]
+        x0 = state[_CONTROL_IDX]
         psi = float(state[S.PSI])
         psi_ref = heading_reference(psi, ref.psi_rad)
         nogo_on = nogo_active(psi, psi_ref, wind.from_rad, self.transcription.no_go_half_rad)
@@ -132,12 +140,10 @@ class NmpcController:
         if self._plan is None:
             guess = tr.initial_guess(p)
             lam_g = lam_x = None
-            fallback = None
         else:
             guess = tr.with_feasible_slacks(tr.shift_propagated(self._plan, p), p)
             lam_g = tr.shift_multipliers(self._lam_g) if self._lam_g is not None else None
             lam_x = tr.shift(self._lam_x) if self._lam_x is not None else None
-            fallback = tr.shift(self._plan)
 
         result = self.solver.solve(p, guess, lam_g, lam_x)
         status = result.status
@@ -151,8 +157,8 @@ class NmpcController:
         if result.success:
             plan = result.w
             self._lam_g, self._lam_x = result.lam_g, result.lam_x
-        else:
-            plan = fallback
+        else:  # the shifted previous plan (None on the first sample)
+            plan = None if self._plan is None else tr.shift(self._plan)
             self._lam_g = self._lam_x = None
             status = f"fallback:{status}"
 
@@ -164,7 +170,7 @@ class NmpcController:
             self._plan = plan
             self.last_plan = tr.unpack(plan)
             rates = self.last_plan[1][0]
-        rates = np.clip(np.asarray(rates, dtype=float), -self._rate_max, self._rate_max)
+        rates = np.minimum(np.maximum(rates, self._rate_min), self._rate_max)
         return Command(
             rates_radps=rates,
             status=status,

@@ -143,7 +143,9 @@ class RtiSolver:
         self._post = BufferedFunction(compiled(post) if codegen else post)
         n, nx = tr.horizon, N_CTRL_STATE
         self._gap_rows = (nx + (nx + N_SOFT) * np.arange(n)[:, None] + np.arange(nx)).ravel()
-        self._last_ref: np.ndarray | None = None
+        self._tol = tol = 1e-6  # of the first-input / first-state check
+        self._u0_max, self._x1_lb = tr.rate_max + tol, tr.lbw[tr.idx_x[1]] - tol
+        self._last_ref: tuple[float, float] | None = None
         self.counters = {"samples": 0, "qp_solves": 0, "rejected": 0, "rescued": 0}
         self.last_qp_stats: dict = {}
         self._ipopt = (
@@ -168,13 +170,12 @@ class RtiSolver:
         """The applied input and the predicted first state F(x0, U_0) respect their hard
         bounds (Table 1 rate and angle limits, 1e-6 tolerance); uses the last
         :meth:`_evaluate` (``F(X_0, U_0) = X_1 + gap_0`` with ``X_0 = x0``)."""
-        tr, tol = self.tr, 1e-6
-        u0 = w[tr.idx_u[0]]
-        if not np.all(np.isfinite(w)) or np.any(np.abs(u0) > tr.rate_max + tol):
+        tr = self.tr
+        if not np.isfinite(w).all() or (np.abs(w[tr.idx_u[0]]) > self._u0_max).any():
             return False
         ix = tr.idx_x[1]
         x1 = w[ix] + self._post.outputs[1][self._gap_rows[:N_CTRL_STATE]]
-        return bool(np.all((x1 >= tr.lbw[ix] - tol) & (x1 <= ubw[ix] + tol)))
+        return bool(((x1 >= self._x1_lb) & (x1 <= ubw[ix] + self._tol)).all())
 
     def solve(
         self,
@@ -198,7 +199,7 @@ class RtiSolver:
         p = np.asarray(p, dtype=float).ravel()
         qp = self._qp(soft)
         w = np.clip(np.asarray(w0, dtype=float).ravel(), tr.lbw, qp.ubw)
-        ref = p[8:10].copy()
+        ref = (float(p[8]), float(p[9]))  # (u_d, psi_ref)
         last, self._last_ref = self._last_ref, ref
         jump = last is not None and (
             abs(ref[1] - last[1]) > self.ref_jump_psi_rad
@@ -300,6 +301,8 @@ class _GaussNewtonQp:
         self.q_out = [np.zeros(c.nnz_out(j)) for j in range(c.n_out())]
         self._lam_a = self.q_out[[c.name_out(j) for j in range(c.n_out())].index("lam_a")]
         self._buf, self._eval = c.buffer()
+        self._bind = [(self._buf.set_arg, i, memoryview(a)) for i, a in enumerate(self.q_in)]
+        self._bind += [(self._buf.set_res, j, memoryview(a)) for j, a in enumerate(self.q_out)]
         self.stats: dict = {}
 
     def step(self, w: np.ndarray, p: np.ndarray) -> tuple[bool, np.ndarray]:
@@ -308,12 +311,10 @@ class _GaussNewtonQp:
         d.inputs[0][:] = w
         d.inputs[1][:] = p
         d()
-        # (re)bind every call: CasADi 3.8 conic buffers drop their result pointers after an
-        # evaluation, so later calls would silently leave the outputs unchanged
-        for i, arr in enumerate(self.q_in):
-            self._buf.set_arg(i, memoryview(arr))
-        for j, arr in enumerate(self.q_out):
-            self._buf.set_res(j, memoryview(arr))
+        # (re)bind every call (views made once): CasADi 3.8 conic buffers drop their result
+        # pointers after an evaluation, so later calls would silently leave the outputs unchanged
+        for bind, i, view in self._bind:
+            bind(i, view)
         try:
             self._eval()
             self.stats = self._buf.stats()
@@ -323,7 +324,7 @@ class _GaussNewtonQp:
         dz = self.q_out[0]
         w_new = d.outputs[7].copy()  # the linearisation point (X_0 = x0)
         w_new[self.perm] += dz
-        return ok and bool(np.all(np.isfinite(dz))), w_new
+        return ok and bool(np.isfinite(dz).all()), w_new
 
     def multipliers(self, n_g: int) -> np.ndarray:
         """QP row multipliers placed on their NLP rows (warm-start information only)."""

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from sailnmpc.codegen import BufferedFunction
 from sailnmpc.model.dynamics import N_CTRL_STATE, N_INPUT, casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
@@ -207,6 +208,7 @@ class Transcription:
         vws, dws = ca.SX.sym("wind_speed"), ca.SX.sym("wind_from")
         x_next = discrete_step(f, xs, ws, vws, dws, settings.sample_time_s, settings.integrator)
         self.step = ca.Function("F", [xs, ws, vws, dws], [x_next])
+        self._step_buf = BufferedFunction(self.step)  # the same Function, no per-call overhead
 
         p = ca.SX.sym("p", N_PARAM)
         x0, u_d, psi_ref, vw, dw, nogo_on = p[0:nx], p[8], p[9], p[10], p[11], p[12]
@@ -306,6 +308,16 @@ class Transcription:
         self.objective = ca.sumsqr(self.residual) + ca.dot(ca.DM(grad), w)
 
         self.w, self.p = w, p
+        # gather indices of the warm-start shifts: new[i] = old[src[i]]
+        src = np.arange(offset)
+        src[idx_x[:-1]], src[idx_u[:-1]], src[idx_s[1:-1]] = idx_x[1:], idx_u[1:], idx_s[2:]
+        self._shift_src = src
+        blk = nx + N_SOFT
+        src_g = np.arange(self.n_g)
+        src_g[nx : nx + blk * (n - 1)] += blk
+        self._shift_src_g = src_g
+        self._slack_x = idx_x[1:][:, [_IX_U, _IX_PHI, _IX_PSI]].T.copy()
+        self._slack_w = idx_s[1:].T.copy()
         self.functions = ca.Function(
             "nmpc_fg", [w, p], [self.objective, self.g], ["w", "p"], ["f", "g"]
         )
@@ -324,7 +336,10 @@ class Transcription:
         x0 = np.asarray(x0, dtype=float).ravel()
         if x0.shape != (N_CTRL_STATE,):
             raise ValueError(f"x0: expected {N_CTRL_STATE} entries, got {x0.shape}")
-        return np.concatenate([x0, [u_d, psi_ref, wind_speed, wind_from, nogo_on]])
+        p = np.empty(N_PARAM)
+        p[:N_CTRL_STATE] = x0
+        p[N_CTRL_STATE:] = (u_d, psi_ref, wind_speed, wind_from, nogo_on)
+        return p
 
     def pack(self, xs: np.ndarray, us: np.ndarray, slacks: np.ndarray | None = None) -> np.ndarray:
         """Assemble ``w`` from states (N+1, 8), inputs (N, 2) and optional slacks (N, 3)."""
@@ -353,47 +368,45 @@ class Transcription:
         xs = np.zeros((n + 1, N_CTRL_STATE))
         xs[0] = p[:N_CTRL_STATE]
         for k in range(n):
-            xs[k + 1] = np.asarray(self.step(xs[k], us[k], p[10], p[11])).ravel()
+            xs[k + 1] = self._propagate(xs[k], us[k], p)
         return self.with_feasible_slacks(self.pack(xs, us), p)
+
+    def _propagate(self, x: np.ndarray, u: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """``F(x, u)`` (:attr:`step`) under the wind in ``p``, as a new array."""
+        f = self._step_buf
+        f.inputs[0][:] = x
+        f.inputs[1][:] = u
+        f.inputs[2][0] = p[10]
+        f.inputs[3][0] = p[11]
+        f()
+        return f.outputs[0].copy()
 
     def with_feasible_slacks(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Return a copy of ``w`` whose slacks are the smallest ones satisfying the soft
         constraints for its states (so only dynamics gaps remain infeasible)."""
         w = np.array(w, dtype=float).ravel()
-        xs = w[self.idx_x[1:]]
+        u, phi, psi = w[self._slack_x]
         lim = self.limits
-        xi_u = np.maximum.reduce(
-            [np.zeros(len(xs)), lim.u_min_mps - xs[:, _IX_U], xs[:, _IX_U] - lim.u_max_mps]
-        )
-        xi_phi = np.maximum(0.0, np.abs(xs[:, _IX_PHI]) - lim.roll_max_rad)
-        ng = p[12] * (np.cos(xs[:, _IX_PSI] - p[11]) - math.cos(self.no_go_half_rad))
-        w[self.idx_s[1:]] = np.column_stack([xi_u, xi_phi, np.maximum(0.0, ng)])
+        xi_u = np.maximum(np.maximum(0.0, lim.u_min_mps - u), u - lim.u_max_mps)
+        xi_phi = np.maximum(0.0, np.abs(phi) - lim.roll_max_rad)
+        ng = p[12] * (np.cos(psi - p[11]) - math.cos(self.no_go_half_rad))
+        iu, iphi, ing = self._slack_w
+        w[iu], w[iphi], w[ing] = xi_u, xi_phi, np.maximum(0.0, ng)
         return w
 
     def shift(self, w: np.ndarray) -> np.ndarray:
         """Shift a solution one sample forward (warm start): stage k takes stage k+1's
-        values; the last input is repeated and the last state is propagated with it."""
-        w = np.asarray(w, dtype=float).ravel()
-        xs, us = self.unpack(w)
-        sl = self.slacks(w)
-        xs_new = np.vstack([xs[1:], xs[-1:]])
-        us_new = np.vstack([us[1:], us[-1:]])
-        sl_new = np.vstack([sl[1:], sl[-1:]])
-        return self.pack(xs_new, us_new, sl_new)
+        values; the last state, slack and input are repeated (see :meth:`shift_propagated`)."""
+        return np.asarray(w, dtype=float).ravel()[self._shift_src]
 
     def shift_propagated(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Like :meth:`shift` but the new terminal state is F(X_N, U_{N-1}) under the wind
         in ``p`` (dynamically consistent tail)."""
         out = self.shift(w)
-        xn = out[self.idx_x[-1]]
-        un = out[self.idx_u[-1]]
-        out[self.idx_x[-1]] = np.asarray(self.step(xn, un, p[10], p[11])).ravel()
+        ix = self.idx_x[-1]
+        out[ix] = self._propagate(out[ix], out[self.idx_u[-1]], p)
         return out
 
     def shift_multipliers(self, lam_g: np.ndarray) -> np.ndarray:
         """Shift constraint multipliers stage-wise, matching :meth:`shift`."""
-        lam = np.asarray(lam_g, dtype=float).ravel()
-        nx, blk = N_CTRL_STATE, N_CTRL_STATE + N_SOFT
-        head, body = lam[:nx], lam[nx:].reshape(self.horizon, blk)
-        body = np.vstack([body[1:], body[-1:]])
-        return np.concatenate([head, body.ravel()])
+        return np.asarray(lam_g, dtype=float).ravel()[self._shift_src_g]
