@@ -61,11 +61,23 @@ IX_U, IX_PHI, IX_PSI, IX_DS, IX_DR = 0, 4, 5, 6, 7
 
 
 def _import_sailnmpc() -> None:
-    """Make ``import sailnmpc`` work from a foreign interpreter (worker mode)."""
+    """Make ``import sailnmpc.model.dynamics`` work, also from a foreign interpreter (worker
+    mode) that has only numpy and casadi: then the package ``__init__`` (which pulls in the
+    whole API and its dependencies) is bypassed and only ``sailnmpc.model`` is loaded from
+    this tree's ``src/``."""
     try:
-        import sailnmpc  # noqa: F401
+        import sailnmpc.model.dynamics  # noqa: F401
+
+        return
     except ImportError:
-        sys.path.insert(0, str(SRC))
+        for name in [m for m in sys.modules if m == "sailnmpc" or m.startswith("sailnmpc.")]:
+            del sys.modules[name]
+    import types
+
+    pkg = types.ModuleType("sailnmpc")
+    pkg.__path__ = [str(SRC / "sailnmpc")]
+    sys.modules["sailnmpc"] = pkg
+    import sailnmpc.model.dynamics  # noqa: F401, F811
 
 
 # ====================================================================== problem data
@@ -336,6 +348,11 @@ class AcadosSolver:
         so.print_level = 0
 
         self._dir = build_dir or tempfile.mkdtemp(prefix="sailnmpc-acados-")
+        if build_dir is None:
+            import atexit
+            import shutil
+
+            atexit.register(shutil.rmtree, self._dir, True)
         cwd = os.getcwd()
         os.chdir(self._dir)  # acados writes c_generated_code/ and the json in the cwd
         try:
@@ -495,6 +512,9 @@ class WorkerClient:
                 self.proc.wait(timeout=10)
             except (OSError, subprocess.TimeoutExpired):
                 self.proc.kill()
+        if self.proc.returncode == 0:  # keep the log of a worker that failed
+            self._log.close()
+            os.unlink(self._log.name)
 
 
 class LocalClient:

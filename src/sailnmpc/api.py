@@ -70,7 +70,8 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
     """The ``summary.json`` content: expanded scenario, metrics, versions."""
     lim = limits(scen.limits)
     dt = scen.scenario.sample_time_s
-    m = metrics.basic_metrics(result, lim, dt)
+    noise = getattr(scen.wind, "direction_noise_deg", 0.0)
+    m = metrics.basic_metrics(result, lim, dt, math.radians(noise))
     sched = _schedule(scen)
     if sched is not None:
         settle = scen.analysis.settle_s

@@ -21,16 +21,31 @@ from sailnmpc.sim.outputs import OutputError, check_writable
 DEFAULT_SCENARIO = "paper-comb"
 
 
-def _progress(total: int, quiet: bool, label: str) -> tuple[Callable | None, Any]:
+def _progress(total: int, quiet: bool, label: str, dt: float = 0.1) -> tuple[Callable | None, Any]:
+    """A tqdm bar (simulated time, real-time factor, solver failures) on a terminal only."""
     if quiet or not sys.stderr.isatty():
         return None, None
+    import time
+
     from tqdm import tqdm
 
+    from sailnmpc.analysis.metrics import USABLE_STATUSES
+    from sailnmpc.sim.log import Col
+
     bar = tqdm(total=total, desc=label, unit="step", leave=False, file=sys.stderr)
+    start = time.perf_counter()
 
     def update(k: int, log: Any) -> None:
-        if k % 50 == 49:
-            bar.update(50)
+        if k % 50 == 49 or k == total - 1:
+            bar.update(k + 1 - bar.n)
+            codes = log.data[: k + 1, Col.STATUS].astype(int)
+            bad = [i for i, w in enumerate(log.statuses) if w not in USABLE_STATUSES]
+            failures = int(sum((codes == i).sum() for i in bad))
+            wall = time.perf_counter() - start
+            sim_t = (k + 1) * dt
+            bar.set_postfix_str(
+                f"t={sim_t:.0f} s, {sim_t / max(wall, 1e-9):.0f}x real time, failures {failures}"
+            )
 
     return update, bar
 
@@ -62,7 +77,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     out = Path(args.out or f"out/{scen.scenario.name}")
     check_writable(out)
-    progress, bar = _progress(_scenario_steps(scen), args.quiet, scen.scenario.name)
+    progress, bar = _progress(
+        _scenario_steps(scen), args.quiet, scen.scenario.name, scen.scenario.sample_time_s
+    )
     try:
         result, summary = run_to_dir(scen, base, out, progress=progress)
     finally:
@@ -102,7 +119,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     check_writable(out)
     results, metrics, summaries = {}, {}, {}
     for section in scen.compare.controllers:
-        progress, bar = _progress(_scenario_steps(scen), args.quiet, section.kind)
+        progress, bar = _progress(
+            _scenario_steps(scen), args.quiet, section.kind, scen.scenario.sample_time_s
+        )
         try:
             res = simulate_scenario(scen, base, section, progress)
         finally:

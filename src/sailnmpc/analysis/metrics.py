@@ -59,17 +59,40 @@ def constraint_violations(result: Result, lim: Limits, dt: float) -> dict[str, i
     }
 
 
-def nogo_violations(result: Result, lim: Limits) -> int:
-    """Samples with the heading inside the no-go zone outside a tack ([A13]): the heading is
-    on the same side of the wind as the reference but within the no-go half-angle."""
+def nogo_violations(result: Result, lim: Limits, tol_rad: float = 0.0) -> int:
+    """Samples at which the heading is inside the no-go zone while the constraint applies.
+
+    The constraint applies (spec [A13], and the controller's rule) once the boat sails
+    outside the zone on the side of its reference; it is off from the moment the reference
+    or the heading changes side (a tack) until the heading has left the zone again. A
+    violation is then ``|wrap(psi - psi_tw)| < half - 0.5 deg - tol_rad``, with ``tol_rad``
+    the amplitude of the wind-direction noise: a white-noise wind shift of 5 deg moves the
+    zone's edge further in one sample than the boat can turn.
+    """
     rel = _wrap(result["psi_rad"] - result["wind_from_rad"])
     ref_rel = _wrap(result["psi_ref_rad"] - result["wind_from_rad"])
-    inside = np.abs(rel) < lim.no_go_half_rad - math.radians(0.5)
-    same_side = np.sign(rel) == np.sign(ref_rel)
-    return int(np.sum(inside & same_side & np.isfinite(ref_rel)))
+    edge = lim.no_go_half_rad - math.radians(0.5) - tol_rad
+    armed = False
+    count = 0
+    prev_sides = (0.0, 0.0)
+    for a, b in zip(rel.tolist(), ref_rel.tolist(), strict=True):
+        if not math.isfinite(b):
+            armed = False
+            continue
+        sides = (math.copysign(1.0, a), math.copysign(1.0, b))
+        if sides != prev_sides or sides[0] != sides[1]:
+            armed = False
+        prev_sides = sides
+        if sides[0] == sides[1] and abs(a) >= lim.no_go_half_rad:
+            armed = True
+        elif armed and abs(a) < edge:
+            count += 1
+    return count
 
 
-def basic_metrics(result: Result, lim: Limits, dt: float) -> dict[str, Any]:
+def basic_metrics(
+    result: Result, lim: Limits, dt: float, nogo_tol_rad: float = 0.0
+) -> dict[str, Any]:
     """Metrics every run gets (names are a stable contract, see the README)."""
     x, y = result["x_m"], result["y_m"]
     solve = result["solve_time_s"]
@@ -92,8 +115,10 @@ def basic_metrics(result: Result, lim: Limits, dt: float) -> dict[str, Any]:
         "solve_time_p95_s": float(np.percentile(solve, 95)),
         "solve_time_p99_s": float(np.percentile(solve, 99)),
         "solve_time_max_s": float(np.max(solve)),
+        "iterations_median": float(np.median(result["iterations"])),
+        "iterations_max": int(np.max(result["iterations"])),
         "constraint_violations": constraint_violations(result, lim, dt),
-        "nogo_violations": nogo_violations(result, lim),
+        "nogo_violations": nogo_violations(result, lim, nogo_tol_rad),
     }
     cost = result["cost"]
     if np.any(np.isfinite(cost)):
