@@ -149,6 +149,7 @@ class NmpcSection(_Strict):
     Q: Diag2 | None = None
     R: Diag8 | None = None
     speed_integral_per_s: NonNegFloat = 0.1  # offset-free speed (a deviation); 0 = paper
+    nogo_resume: Literal["outside", "crossing"] = "outside"  # "crossing" = spec [A13] as written
 
 
 class MpcSection(_Strict):

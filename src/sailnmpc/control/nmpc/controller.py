@@ -100,6 +100,10 @@ class NmpcController:
         self.settings = NmpcSettings() if settings is None else settings
         self.limits = limits
         self.transcription = Transcription(boat, limits, self.settings)
+        # "outside": suspended until the heading leaves the zone; "crossing": spec [A13] as written
+        self._nogo_half = (
+            self.transcription.no_go_half_rad if self.settings.nogo_resume == "outside" else 0.0
+        )
         self.solver = (
             make_solver(self.settings.solver, self.transcription) if solver is None else solver
         )
@@ -127,7 +131,8 @@ class NmpcController:
         x0 = state[_CONTROL_IDX]
         psi = float(state[S.PSI])
         psi_ref = heading_reference(psi, ref.psi_rad)
-        nogo_on = nogo_active(psi, psi_ref, wind.from_rad, self.transcription.no_go_half_rad)
+        half = self._nogo_half
+        nogo_on = nogo_active(psi, psi_ref, wind.from_rad, half)
         self.last_nogo_on = nogo_on
         return self.transcription.parameters(
             x0, ref.u_mps, psi_ref, wind.speed_mps, wind.from_rad, nogo_on

@@ -104,6 +104,10 @@ class NmpcSettings:
         Iteration cap of iterative back-ends.
     tol : float
         Convergence tolerance of iterative back-ends.
+    nogo_resume : str
+        When the no-go constraint comes back after a tack: ``"outside"`` (default) once the
+        heading has left the zone, ``"crossing"`` as soon as the bow crosses the wind (spec
+        [A13] as written; see :func:`sailnmpc.control.nmpc.controller.nogo_active`).
     """
 
     horizon: int = 30
@@ -120,8 +124,11 @@ class NmpcSettings:
     warm_start_multipliers: bool = False
     max_iter: int = 150
     tol: float = 1e-8
+    nogo_resume: str = "outside"
 
     def __post_init__(self) -> None:
+        if self.nogo_resume not in ("outside", "crossing"):
+            raise ValueError("controller.nogo_resume: expected 'outside' or 'crossing'")
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise ValueError(f"controller.horizon: must be an integer >= 1, got {self.horizon!r}")
         if not self.sample_time_s > 0:
