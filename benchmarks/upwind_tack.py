@@ -28,7 +28,11 @@ from sailnmpc.scenarios.build import shipped_scenarios  # noqa: E402
 from sailnmpc.scenarios.schema import parse_scenario  # noqa: E402
 
 PAPER_P = [5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0]
-DAMPED_P = [5.0, 0.0, 0.0, 300.0, 5.0, 16.0, 0.0, 0.0]
+
+
+def shipped() -> dict:
+    """The decoded ``paper-comb`` scenario (its controller and guidance are the last row)."""
+    return tomllib.loads(shipped_scenarios()["paper-comb"].read_text())
 
 
 def variants() -> list[tuple[str, dict, dict]]:
@@ -39,19 +43,21 @@ def variants() -> list[tuple[str, dict, dict]]:
     )
     rows = [("spec as written (paper weights, [A13] literal)", *spec)]
     c, g = copy.deepcopy(spec)
+    ship_c, ship_g = shipped()["controller"], shipped()["guidance"]
     c["nogo_resume"] = "outside"
     rows.append(("+ no-go constraint back only outside the zone", dict(c), dict(g)))
-    c["P"], c["R"] = DAMPED_P, DAMPED_P
-    rows.append(("+ yaw-rate weight 300", dict(c), dict(g)))
-    g["tack_lead_s"] = 4.0
-    rows.append(("+ tack on y_e predicted 4 s ahead", dict(c), dict(g)))
-    g["k4"], g["polar_margin"] = 0.5, 1.0
-    rows.append(("+ k4 = 0.5, U_max = polar (shipped paper-comb)", dict(c), dict(g)))
+    c["P"], c["R"] = ship_c["P"], ship_c["R"]
+    rows.append((f"+ yaw-rate weight {ship_c['P'][3]:g}", dict(c), dict(g)))
+    g["tack_lead_s"] = ship_g["tack_lead_s"]
+    rows.append((f"+ tack on y_e predicted {ship_g['tack_lead_s']:g} s ahead", dict(c), dict(g)))
+    g["k4"], g["polar_margin"] = ship_g["k4"], ship_g["polar_margin"]
+    label = f"+ k4 = {ship_g['k4']:g}, U_max = {ship_g['polar_margin']:g} x polar (shipped)"
+    rows.append((label, dict(c), dict(g)))
     return rows
 
 
 def scenario(duration: float, seed: int, ctrl: dict, guid: dict):
-    data = tomllib.loads(shipped_scenarios()["paper-comb"].read_text())
+    data = shipped()
     data["scenario"].update({"duration_s": duration, "seed": seed})
     data["initial"] = {"u_mps": 1.0, "heading_deg": 50.0, "sail_deg": -24.0}
     data["reference"]["legs"] = [{"duration_s": duration, "speed_mps": 0.5, "course_deg": 0.0}]

@@ -35,6 +35,9 @@ class GuidanceParams:
     denom_eps_m2 : singularity guard eps_D of the Lyapunov law (m^2), spec [A14].
     zigzag_cos_min : lower guard of cos(psi_d - psi_A + beta) in the zigzag law, spec 5.3.
     min_tack_interval_s : anti-chattering: minimum time between two tacks (s).
+    corner_tack_s : when another leg follows, the zigzag also tacks towards the path once coming
+        back would take the time left on the leg, ``|y_e| / |dy_e/dt| + corner_tack_s`` (s);
+        0 disables it (the paper).
     tack_lead_s : the zigzag switches side when the cross-track error predicted this far ahead
         (s) reaches the corridor, ``y_e + tack_lead_s * dy_e/dt`` (0: the paper's rule on y_e).
     tack_complete_tol_rad : a tack counts as complete once the heading is on the commanded side
@@ -63,6 +66,7 @@ class GuidanceParams:
     zigzag_cos_min: float = 0.2
     min_tack_interval_s: float = 10.0
     tack_lead_s: float = 3.0
+    corner_tack_s: float = 0.0
     tack_complete_tol_rad: float = math.radians(20.0)
     zigzag_exit_margin_rad: float = math.radians(5.0)
     zigzag_entry: str = "heading"

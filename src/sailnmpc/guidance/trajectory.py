@@ -143,6 +143,7 @@ class StraightLegTrajectory:
         self._xy0 = tuple(starts_xy)
         self._vel = tuple(vel)
         self._t_end_tol = tuple(te + self.time_tol_s for te in ends_t)
+        self._t_end = tuple(ends_t)
         self.end_time_s = t
         self.end_point = (x, y)
 
@@ -161,6 +162,18 @@ class StraightLegTrajectory:
         i = bisect_left(self._t_end_tol, t)
         n = len(self.legs)
         return i if i < n else n - 1
+
+    def time_to_corner(self, t: float) -> float:
+        """Time (s) until the active leg ends and the next begins; ``inf`` on the last leg."""
+        i = self.leg_index(t)
+        if i >= len(self.legs) - 1:
+            return math.inf
+        return self._t_end[i] - t
+
+    def next_course(self, t: float) -> float:
+        """Course (rad) of the leg after the active one; NaN on the last leg."""
+        i = self.leg_index(t)
+        return self.legs[i + 1].course_rad if i < len(self.legs) - 1 else math.nan
 
     def finished(self, t: float) -> bool:
         """True once ``t`` is past the end of the last leg."""

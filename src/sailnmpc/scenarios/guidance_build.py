@@ -41,6 +41,7 @@ def trajectory_guidance(
             no_go_half_rad=lim.no_go_half_rad,
             min_tack_interval_s=g.min_tack_interval_s,
             tack_lead_s=g.tack_lead_s,
+            corner_tack_s=g.corner_tack_s,
         )
         legs = [
             Leg(leg.duration_s, leg.speed_mps, math.radians(leg.course_deg)) for leg in ref.legs

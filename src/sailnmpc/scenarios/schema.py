@@ -215,6 +215,7 @@ class GuidanceSection(_Strict):
     u_min_mps: NonNegFloat = 0.3
     min_tack_interval_s: NonNegFloat = 10.0
     tack_lead_s: NonNegFloat = 3.0  # anticipate the tack (a deviation); 0 = paper's rule
+    corner_tack_s: NonNegFloat = 0.0  # final tack towards the path before a corner; 0 = paper
     polar_margin: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # U_max = margin * polar ([A15])
 
 
