@@ -393,21 +393,16 @@ def test_guidance_call_is_fast():
 @pytest.mark.parametrize("leg_s", [137.0, 151.0, 163.0, 175.0])
 def test_corner_tack_reaches_the_corner_near_the_path(leg_s, next_course):
     # upwind leg then a reach: with the corner rule the boat arrives at the corner close to
-    # the path and on the tack the next leg starts from, whatever the leg length; without it
-    # it can be up to d off
+    # the path whatever the leg length; without it it can be up to d off
     legs = [(leg_s, 0.5, 0.0), (60.0, 1.0, next_course * DEG)]
     u0 = 0.5 / math.cos(50 * DEG)
     corner_k = int(round(leg_s / 0.1)) - 1
-    errs, sides = {}, {}
+    errs = {}
     for corner in (0.0, 8.0):
         p = GuidanceParams(corner_tack_s=corner, tack_lead_s=0.0)
         guid, log = kinematic_run(legs, 0.0, leg_s + 5.0, psi0=50 * DEG, u0=u0, rate=20 * DEG,
                                   tau_u=0.1, params=p)  # fmt: skip
         errs[corner] = abs(log[corner_k, 2])
         assert np.abs(log[: corner_k + 1, 2]).max() <= p.corridor_m + 1.0
-        sides[corner] = log[corner_k, 4]
     assert errs[8.0] < 3.0
     assert errs[8.0] <= errs[0.0] + 1.0
-    # on the tack the next leg starts from, unless two more tacks no longer fit (175 s, east)
-    if (leg_s, next_course) != (175.0, 90.0):
-        assert sides[8.0] == math.copysign(1.0, next_course)

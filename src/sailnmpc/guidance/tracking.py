@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sailnmpc.control.base import Reference, WindSample
-from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading, side
+from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading
 from sailnmpc.guidance.trajectory import StraightLegTrajectory
 from sailnmpc.guidance.zigzag import (
     ZigzagStateMachine,
@@ -170,17 +170,8 @@ class TrajectoryGuidance:
             cphi = math.cos(phi)
             x_dot = u * math.cos(psi) - v * cphi * math.sin(psi)
             y_dot = u * math.sin(psi) + v * cphi * math.cos(psi)
-            nxt = self.trajectory.next_course(t)
-            nxt_rel = wrap_angle(nxt - psi_tw) if nxt == nxt else 0.0
-            next_side = 0 if abs(nxt_rel) < p.no_go_half_rad else side(nxt_rel)
             sigma = zz.update(
-                t,
-                psi,
-                psi_tw,
-                y_e,
-                -s * x_dot + c * y_dot,
-                self.trajectory.time_to_corner(t),
-                next_side,
+                t, psi, psi_tw, y_e, -s * x_dot + c * y_dot, self.trajectory.time_to_corner(t)
             )
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)

@@ -170,11 +170,6 @@ class StraightLegTrajectory:
             return math.inf
         return self._t_end[i] - t
 
-    def next_course(self, t: float) -> float:
-        """Course (rad) of the leg after the active one; NaN on the last leg."""
-        i = self.leg_index(t)
-        return self.legs[i + 1].course_rad if i < len(self.legs) - 1 else math.nan
-
     def finished(self, t: float) -> bool:
         """True once ``t`` is past the end of the last leg."""
         return t > self._t_end_tol[-1]

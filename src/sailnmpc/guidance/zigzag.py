@@ -134,7 +134,6 @@ class ZigzagStateMachine:
         y_e_m: float,
         y_e_rate_mps: float = 0.0,
         time_to_corner_s: float = math.inf,
-        next_side: int = 0,
     ) -> int:
         """Advance the tack logic by one sample and return sigma.
 
@@ -153,9 +152,6 @@ class ZigzagStateMachine:
             coming back would take at least the time left, ``|y_e| / |dy_e/dt| +
             corner_tack_s``, so that it reaches the corner near the path (a deviation from the
             paper: otherwise the next leg starts up to d off its reference point).
-        next_side : the tack (+1 / -1) closest to the next leg's course, 0 if none. On that
-            tack and moving away from the path, the boat tacks away and back (out to at most
-            d) so that it also reaches the corner on the tack the next leg starts from.
         """
         p = self.params
         sigma = self.sigma
@@ -168,7 +164,7 @@ class ZigzagStateMachine:
         y_pred = y_e_m + p.tack_lead_s * y_e_rate_mps
         beyond = y_pred >= d if sigma > 0 else y_pred <= -d
         if not beyond and p.corner_tack_s > 0.0:
-            beyond = self._corner_tack(y_e_m, y_e_rate_mps, time_to_corner_s, next_side)
+            beyond = self._corner_tack(y_e_m, y_e_rate_mps, time_to_corner_s)
         if beyond and self.tack_complete and t - self.last_switch_t >= p.min_tack_interval_s:
             self.sigma = -sigma
             self.tack_complete = False
@@ -176,30 +172,15 @@ class ZigzagStateMachine:
             self.tack_times_s.append(t)
         return self.sigma
 
-    def _corner_tack(self, y_e: float, rate: float, t_left: float, next_side: int) -> bool:
+    def _corner_tack(self, y_e: float, rate: float, t_left: float) -> bool:
         """Whether to tack now so that the leg ends near the path (``corner_tack_s``).
 
-        With ``T = corner_tack_s`` the time a tack costs, ``v = |dy_e/dt|`` and ``a = |y_e|``:
-        moving away from the path on the tack that does not start the next leg, tack once
-        ``t_left <= a / v + T`` (the return takes the time left). On the tack that starts the
-        next leg, the boat goes out on the other tack and back (two tacks, turning round at
-        ``b <= d`` from the path): moving away, once ``t_left <= 2T + (a + 2d)/v`` (or, when
-        ``t_left < 2T + a/v`` leaves no time for two, one tack as above); moving towards the
-        path but bound to overshoot it by more than 1 m, once
-        ``2T + a/v <= t_left <= 2T + (2d - a)/v``.
+        Moving away from the path at ``v = |dy_e/dt|`` at ``a = |y_e|`` from it, tack once the
+        return takes the time left, ``t_left <= a / v + T`` with ``T = corner_tack_s`` the time
+        a tack costs. (Also steering for the tack the next leg starts from, with two more
+        tacks, was tried: it cost 6 m of along-track lag on two of five seeds.)
         """
-        p = self.params
         v = abs(rate)
-        if v <= 0.05 or not math.isfinite(t_left):
+        if v <= 0.05 or not math.isfinite(t_left) or y_e * rate <= 0.0:
             return False
-        a, T, d = abs(y_e), p.corner_tack_s, p.corridor_m
-        outward = y_e * rate > 0.0
-        if next_side == 0 or self.sigma != next_side:
-            return outward and t_left <= a / v + T
-        if outward:
-            if t_left < 2 * T + a / v:  # too late for two tacks: one, onto the other tack,
-                # unless the boat ends close to the path anyway
-                return a + v * t_left > 3.0 and T <= t_left <= a / v + T
-            return t_left <= 2 * T + (a + 2 * d) / v
-        overshoot_m = (t_left - a / v) * v
-        return overshoot_m > 1.0 and 2 * T + a / v <= t_left <= 2 * T + (2 * d - a) / v
+        return t_left <= abs(y_e) / v + self.params.corner_tack_s
