@@ -9,7 +9,6 @@ from its ``t_s`` on. Scenario 2 of the paper, for instance, is::
 
 from __future__ import annotations
 
-import math
 from bisect import bisect_right
 from collections.abc import Sequence
 from typing import Any
@@ -17,31 +16,14 @@ from typing import Any
 import numpy as np
 
 from sailnmpc.control.base import Reference, WindSample
+from sailnmpc.guidance.trajectory import finite_triple
 
 
 def _entry_values(item: Any, i: int) -> tuple[float, float, float]:
-    names = ("t_s", "u_mps", "psi_rad")
-    if hasattr(item, "t_s"):
-        raw = tuple(getattr(item, name) for name in names)
-    else:
-        try:
-            raw = tuple(item)
-        except TypeError:
-            raise ValueError(
-                f"reference.schedule[{i}]: expected (t_s, u_mps, psi_rad), got {item!r}"
-            ) from None
-        if len(raw) != 3:
-            raise ValueError(f"reference.schedule[{i}]: expected 3 values, got {len(raw)}")
-    out = []
-    for name, value in zip(names, raw, strict=True):
-        try:
-            fv = float(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"reference.schedule[{i}].{name}: not a number: {value!r}") from None
-        if not math.isfinite(fv):
-            raise ValueError(f"reference.schedule[{i}].{name}: must be finite, got {value!r}")
-        out.append(fv)
-    return out[0], out[1], out[2]
+    t_s, u_mps, psi_rad = finite_triple(
+        item, ("t_s", "u_mps", "psi_rad"), f"reference.schedule[{i}]"
+    )
+    return t_s, u_mps, psi_rad
 
 
 class SetpointSchedule:

@@ -61,35 +61,40 @@ def path_errors(
     return c * dx + s * dy, -s * dx + c * dy
 
 
-def _leg_from(item: Any, i: int) -> Leg:
-    if isinstance(item, Leg):
-        values = (item.duration_s, item.speed_mps, item.course_rad)
-    elif hasattr(item, "duration_s"):
-        values = (item.duration_s, item.speed_mps, item.course_rad)
+def finite_triple(item: Any, names: tuple[str, str, str], field: str) -> tuple[float, ...]:
+    """Three finite floats from an object with attributes ``names`` or a 3-sequence.
+
+    Shared by set-point schedules and trajectory legs; errors name ``field.name``, one line.
+    """
+    if hasattr(item, names[0]):
+        values = tuple(getattr(item, name) for name in names)
     else:
         try:
             values = tuple(item)
         except TypeError:
-            raise ValueError(
-                f"trajectory.legs[{i}]: expected (duration_s, speed_mps, course_rad)"
-            ) from None
+            raise ValueError(f"{field}: expected ({', '.join(names)}), got {item!r}") from None
         if len(values) != 3:
-            raise ValueError(f"trajectory.legs[{i}]: expected 3 values, got {len(values)}")
-    names = ("duration_s", "speed_mps", "course_rad")
+            raise ValueError(f"{field}: expected 3 values, got {len(values)}")
     out = []
     for name, value in zip(names, values, strict=True):
         try:
             fv = float(value)
         except (TypeError, ValueError):
-            raise ValueError(f"trajectory.legs[{i}].{name}: not a number: {value!r}") from None
+            raise ValueError(f"{field}.{name}: not a number: {value!r}") from None
         if not math.isfinite(fv):
-            raise ValueError(f"trajectory.legs[{i}].{name}: must be finite, got {value!r}")
+            raise ValueError(f"{field}.{name}: must be finite, got {value!r}")
         out.append(fv)
-    if out[0] <= 0.0:
-        raise ValueError(f"trajectory.legs[{i}].duration_s: must be > 0, got {out[0]!r}")
-    if out[1] < 0.0:
-        raise ValueError(f"trajectory.legs[{i}].speed_mps: must be >= 0, got {out[1]!r}")
-    return Leg(out[0], out[1], out[2])
+    return tuple(out)
+
+
+def _leg_from(item: Any, i: int) -> Leg:
+    field = f"trajectory.legs[{i}]"
+    duration, speed, course = finite_triple(item, ("duration_s", "speed_mps", "course_rad"), field)
+    if duration <= 0.0:
+        raise ValueError(f"{field}.duration_s: must be > 0, got {duration!r}")
+    if speed < 0.0:
+        raise ValueError(f"{field}.speed_mps: must be >= 0, got {speed!r}")
+    return Leg(duration, speed, course)
 
 
 class StraightLegTrajectory:
