@@ -58,6 +58,27 @@ def main() -> None:
         initial_state=x0,
     )
     res = simulate(setup)
+
+    from sailnmpc.guidance.tracking import TrajectoryGuidance
+    from sailnmpc.guidance.trajectory import StraightLegTrajectory
+    from sailnmpc.model.polar import compute_polar
+
+    start = time.perf_counter()
+    polar = compute_polar(bp, lim, 12.0)
+    t_polar = time.perf_counter() - start
+    legs = [(1000.0, 1.0, np.pi / 2), (1000.0, 0.5, 0.0), (1000.0, 1.0, -np.pi / 2)]
+    guid = TrajectoryGuidance(StraightLegTrajectory(legs), speed_limit=polar.u_max)
+    state = np.array([1.0, 0.05, 0, 0, 0.1, 1.5, 3.0, 500.0, 0.3, 0.0])
+    wind = WindSample(12.0, 0.02)
+    n = 20000
+    start = time.perf_counter()
+    for k in range(n):
+        guid(500.0 + 0.1 * k, state, wind)
+    t_guid = (time.perf_counter() - start) / n
+    print(
+        f"speed polar at 12 m/s (37 angles): {t_polar:.2f} s; trajectory guidance with the "
+        f"polar's U_max: {t_guid * 1e6:.1f} us per call"
+    )
     print(
         f"3000 s open-loop run (30 000 samples, wind + loop + plant + log): "
         f"{res.wall_time_s:.2f} s wall ({res.wall_time_s / len(res) * 1e6:.1f} us per sample)"

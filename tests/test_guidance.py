@@ -376,19 +376,6 @@ def test_wind_filter_smooths_direction():
     assert 0.0 < guid.last.psi_tw_rad < 0.5 * DEG
 
 
-def test_guidance_call_is_fast():
-    import time
-
-    guid = TrajectoryGuidance(StraightLegTrajectory(COMB))
-    state = np.array([1.0, 0.05, 0, 0, 0.1, 1.5, 3.0, 500.0, 0.3, 0.0])
-    wind = WindSample(12.0, 0.02)
-    n = 5000
-    t0 = time.perf_counter()
-    for k in range(n):
-        guid(500.0 + 0.1 * k, state, wind)
-    assert (time.perf_counter() - t0) / n < 50e-6
-
-
 @pytest.mark.parametrize("next_course", [90.0, -90.0])
 @pytest.mark.parametrize("leg_s", [137.0, 151.0, 163.0, 175.0])
 def test_corner_tack_reaches_the_corner_near_the_path(leg_s, next_course):

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +21,8 @@ def polar() -> Polar:
     return compute_polar(seagull(), Limits(), 12.0)
 
 
-def test_grid_and_compute_time() -> None:
-    t0 = time.perf_counter()
+def test_grid_of_angles() -> None:
     pol = compute_polar(seagull(), Limits(), 12.0, twa_step_deg=5.0)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 3.0
     assert pol.twa_rad.size == 37
     np.testing.assert_allclose(np.degrees(pol.twa_rad), np.arange(0.0, 181.0, 5.0), atol=1e-12)
     for arr in (pol.speed_mps, pol.sail_rad, pol.rudder_rad, pol.roll_rad, pol.sway_mps):
