@@ -44,7 +44,7 @@ def test_constraint_violations_count_samples_beyond_table1():
     rates = np.zeros(n)
     rates[[1, 2]] = math.radians(10.0) + 1e-6
     res = _result(n, phi_rad=phi, omega_s_radps=rates, u_mps=np.full(n, 1.0))
-    v = constraint_violations(res, Limits(), 0.1)
+    v = constraint_violations(res, Limits())
     assert v["roll"] == 1 and v["sail_rate"] == 2 and v["rudder_rate"] == 0 and v["speed"] == 0
 
 

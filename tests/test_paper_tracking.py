@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from sailnmpc.model.dynamics import wrap_angles
 from tests.paper_helpers import edited, run
 
 ACTUATOR_KEYS = ("sail_angle", "rudder_angle", "sail_rate", "rudder_rate")
@@ -72,7 +73,7 @@ def test_zigzag_keeps_the_corridor_upwind(wind_from):
     gaps = np.diff(result.t_s[switches])
     assert np.all(gaps >= scen.guidance.min_tack_interval_s - 1e-9)  # no chattering
     # the boat tacks through the wind (both sides of the wind are sailed)
-    rel = np.remainder(result["psi_rad"] - result["wind_from_rad"] + np.pi, 2 * np.pi) - np.pi
+    rel = wrap_angles(result["psi_rad"] - result["wind_from_rad"])
     assert np.any(rel > math.radians(40)) and np.any(rel < -math.radians(40))
     for key in ACTUATOR_KEYS:
         assert m["constraint_violations"][key] == 0

@@ -10,6 +10,7 @@ import pytest
 from sailnmpc.analysis.metrics import constraint_violations
 from sailnmpc.control.nmpc.rti import RESCUED, RtiSolver
 from sailnmpc.control.nmpc.solvers import IpoptSolver
+from sailnmpc.model.dynamics import wrap_angles
 from sailnmpc.scenarios.build import build_setup, limits, load_scenario
 from sailnmpc.sim.loop import simulate
 
@@ -31,7 +32,7 @@ def _nmpc(setup):
 def _stage_cost(res, settings) -> float:
     """Eq. (5) stage cost summed over the logged samples (same for both back-ends)."""
     p, q = settings.P, settings.Q
-    e_psi = np.remainder(res["psi_rad"] - res["psi_ref_rad"] + np.pi, 2 * np.pi) - np.pi
+    e_psi = wrap_angles(res["psi_rad"] - res["psi_ref_rad"])
     c = p[0] * (res["u_mps"] - res["u_ref_mps"]) ** 2 + p[4] * res["phi_rad"] ** 2
     c += p[5] * e_psi**2 + q[0] * res["omega_s_radps"] ** 2 + q[1] * res["omega_r_radps"] ** 2
     return float(np.sum(c))
@@ -94,7 +95,7 @@ def test_closed_loop_matches_ipopt(runs):
 
 def test_applied_inputs_respect_table1(runs):
     scen, _, rti = runs["rti"]
-    viol = constraint_violations(rti, limits(scen.limits), scen.scenario.sample_time_s)
+    viol = constraint_violations(rti, limits(scen.limits))
     for key in ("sail_angle", "rudder_angle", "sail_rate", "rudder_rate", "roll", "speed"):
         assert viol[key] == 0, key
     assert set(rti.status_words()) == {"ok"}

@@ -69,9 +69,8 @@ def _leg_ends(scen: schema.Scenario) -> list[float] | None:
 def summarize(scen: schema.Scenario, result: Result, controller: Any | None = None) -> dict:
     """The ``summary.json`` content: expanded scenario, metrics, versions."""
     lim = limits(scen.limits)
-    dt = scen.scenario.sample_time_s
     noise = getattr(scen.wind, "direction_noise_deg", 0.0)
-    m = metrics.basic_metrics(result, lim, dt, math.radians(noise))
+    m = metrics.basic_metrics(result, lim, math.radians(noise))
     sched = _schedule(scen)
     if sched is not None:
         settle = scen.analysis.settle_s

@@ -27,6 +27,7 @@ def _progress(total: int, quiet: bool, label: str, dt: float = 0.1) -> tuple[Cal
         return None, None
     import time
 
+    import numpy as np
     from tqdm import tqdm
 
     from sailnmpc.analysis.metrics import USABLE_STATUSES
@@ -34,13 +35,16 @@ def _progress(total: int, quiet: bool, label: str, dt: float = 0.1) -> tuple[Cal
 
     bar = tqdm(total=total, desc=label, unit="step", leave=False, file=sys.stderr)
     start = time.perf_counter()
+    counted = {"rows": 0, "failures": 0}
 
     def update(k: int, log: Any) -> None:
         if k % 50 == 49 or k == total - 1:
             bar.update(k + 1 - bar.n)
-            codes = log.data[: k + 1, Col.STATUS].astype(int)
+            codes = log.data[counted["rows"] : k + 1, Col.STATUS].astype(int)
             bad = [i for i, w in enumerate(log.statuses) if w not in USABLE_STATUSES]
-            failures = int(sum((codes == i).sum() for i in bad))
+            counted["failures"] += int(np.isin(codes, bad).sum())
+            counted["rows"] = k + 1
+            failures = counted["failures"]
             wall = time.perf_counter() - start
             sim_t = (k + 1) * dt
             bar.set_postfix_str(

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from sailnmpc.model.dynamics import wrap_angles as _wrap
 from sailnmpc.model.params import Limits
 from sailnmpc.sim.log import Result
 
@@ -35,11 +36,7 @@ def _stats(values: np.ndarray, prefix: str, unit: str) -> dict[str, float]:
     }
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
-
-
-def constraint_violations(result: Result, lim: Limits, dt: float) -> dict[str, int]:
+def constraint_violations(result: Result, lim: Limits) -> dict[str, int]:
     """Samples at which a Table 1 constraint is violated (actuator bounds must be 0).
 
     The roll bound is checked with a 0.01 deg tolerance, speed bounds with 1e-3 m/s, angle
@@ -90,9 +87,7 @@ def nogo_violations(result: Result, lim: Limits, tol_rad: float = 0.0) -> int:
     return count
 
 
-def basic_metrics(
-    result: Result, lim: Limits, dt: float, nogo_tol_rad: float = 0.0
-) -> dict[str, Any]:
+def basic_metrics(result: Result, lim: Limits, nogo_tol_rad: float = 0.0) -> dict[str, Any]:
     """Metrics every run gets (names are a stable contract, see the README)."""
     x, y = result["x_m"], result["y_m"]
     solve = result["solve_time_s"]
@@ -117,7 +112,7 @@ def basic_metrics(
         "solve_time_max_s": float(np.max(solve)),
         "iterations_median": float(np.median(result["iterations"])),
         "iterations_max": int(np.max(result["iterations"])),
-        "constraint_violations": constraint_violations(result, lim, dt),
+        "constraint_violations": constraint_violations(result, lim),
         "nogo_violations": nogo_violations(result, lim, nogo_tol_rad),
     }
     cost = result["cost"]

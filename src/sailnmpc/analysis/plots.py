@@ -13,11 +13,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from sailnmpc.model.dynamics import wrap_angles  # noqa: E402
 from sailnmpc.sim.log import Result  # noqa: E402
 
 
 def _wrap_deg(a: np.ndarray) -> np.ndarray:
-    return np.degrees(np.remainder(a + np.pi, 2.0 * np.pi) - np.pi)
+    return np.degrees(wrap_angles(a))
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:

@@ -276,6 +276,11 @@ def casadi_rhs(bp: BoatParams, *, control_state: bool = False) -> ca.Function:
     return ca.Function("f", [x, w, vw, dw], [xdot], ["x", "w", "wind_speed", "wind_from"], ["xdot"])
 
 
+def wrap_angles(a: np.ndarray) -> np.ndarray:
+    """Wrap an array of angles to [-pi, pi) (rad); the array twin of :func:`wrap_angle`."""
+    return np.remainder(np.asarray(a) + np.pi, 2.0 * np.pi) - np.pi
+
+
 def wrap_angle(a: float) -> float:
     """Wrap an angle to (-pi, pi] (rad)."""
     w = math.remainder(a, 2.0 * math.pi)

@@ -112,10 +112,6 @@ class Plant:
             nxt[i] = min(max(nxt[i], -amax), amax)
         return nxt
 
-    def applied_rates(self, state: np.ndarray, rates: np.ndarray) -> np.ndarray:
-        """The rates the plant actually applies for a command (for logging)."""
-        return self.limit_rates(state, rates)
-
 
 def _limit_rate(w: float, angle: float, amax: float, wmax: float, dt: float) -> float:
     """Rate ``w`` (rad/s) clipped to ``|w| <= wmax`` and so that ``angle + w dt`` stays in
