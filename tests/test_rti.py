@@ -40,13 +40,16 @@ def _stage_cost(res, settings) -> float:
 
 @pytest.fixture(scope="module")
 def runs():
-    """Closed loops of the same short constant-wind scenario with IPOPT and with RTI."""
+    """Closed loops of the same short constant-wind scenario with IPOPT, with RTI (direct
+    HPIPM driver) and with RTI through CasADi's conic HPIPM plugin."""
     out = {}
-    for name in ("ipopt", "rti"):
+    for name in ("ipopt", "rti", "rti-conic"):
         scen, setup = _setup()
         tr = _nmpc(setup).transcription
         if name == "rti":
             _nmpc(setup).solver = RtiSolver(tr)
+        elif name == "rti-conic":
+            _nmpc(setup).solver = RtiSolver(tr, qp_solver="conic-hpipm")
         out[name] = (scen, setup, simulate(setup))
     return out
 
@@ -93,6 +96,31 @@ def test_closed_loop_matches_ipopt(runs):
     assert abs(c_rti - c_ref) <= 0.02 * c_ref
 
 
+def test_direct_hpipm_matches_conic_path(runs):
+    """The direct HPIPM driver and HPIPM through CasADi's conic (the same QP up to the IPM
+    tolerance): the same closed loop, apart from the bang-bang switching samples (see
+    above), and the same cost within 0.1 %."""
+    _, setup, new = runs["rti"]
+    _, _, old = runs["rti-conic"]
+    d = np.abs(
+        np.column_stack(
+            [
+                new["omega_s_radps"] - old["omega_s_radps"],
+                new["omega_r_radps"] - old["omega_r_radps"],
+            ]
+        )
+    )
+    assert np.median(d) < 1e-3
+    assert np.mean(d < 0.02) > 0.8
+    assert np.max(np.abs(new["psi_rad"] - old["psi_rad"])) < math.radians(0.5)
+    assert np.max(np.abs(new["phi_rad"] - old["phi_rad"])) < math.radians(0.5)
+    assert np.max(np.abs(new["u_mps"] - old["u_mps"])) < 0.01
+    settings = _nmpc(setup).settings
+    c_new, c_old = _stage_cost(new, settings), _stage_cost(old, settings)
+    assert abs(c_new - c_old) <= 1e-3 * c_old
+    assert set(new.status_words()) == set(old.status_words()) == {"ok"}
+
+
 def test_applied_inputs_respect_table1(runs):
     scen, _, rti = runs["rti"]
     viol = constraint_violations(rti, limits(scen.limits))
@@ -101,10 +129,14 @@ def test_applied_inputs_respect_table1(runs):
     assert set(rti.status_words()) == {"ok"}
 
 
-@pytest.mark.parametrize(("qp_solver", "tol"), [("qrqp", 1e-5), ("hpipm", 5e-3)])
+@pytest.mark.parametrize(
+    ("qp_solver", "tol"), [("qrqp", 1e-5), ("hpipm", 5e-2), ("conic-hpipm", 5e-3)]
+)
 def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
     """One RTI step from the converged IPOPT solution stays there (the proximal term
-    vanishes at a KKT point); HPIPM's ``speed_abs`` mode stops at ~1e-3 accuracy."""
+    vanishes at a KKT point). HPIPM's ``speed_abs`` mode only tests the complementarity:
+    ~1e-3 accuracy, and the last rudder rates (tiny weight, ~1e-8 of the cost) of the
+    direct driver's QP ~2e-2 rad/s; the applied input agrees to 1e-6."""
     tr, p, w0 = first_sample
     ref = IpoptSolver(tr).solve(p, w0)
     assert ref.success
@@ -112,6 +144,7 @@ def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
     res = rti.solve(p, ref.w, lam_g0=ref.lam_g)
     assert res.status == "ok" and res.iterations == 1
     assert np.max(np.abs(res.w - ref.w)) < tol
+    assert np.max(np.abs(res.w[tr.idx_u[0]] - ref.w[tr.idx_u[0]])) < 1e-6
     assert res.cost == pytest.approx(ref.cost, rel=1e-6)
 
 

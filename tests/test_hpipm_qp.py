@@ -1,0 +1,121 @@
+"""Direct HPIPM driver (:mod:`sailnmpc.control.nmpc.hpipm_qp`): the same QP step as the
+CasADi ``conic`` path, usable multipliers, clean failure on an infeasible QP."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sailnmpc.control.nmpc.conic_qp import ConicQp
+from sailnmpc.control.nmpc.hpipm_qp import HpipmQp
+from sailnmpc.control.nmpc.rti import RtiSolver
+from sailnmpc.control.nmpc.solvers import IpoptSolver
+from sailnmpc.sim.loop import simulate
+from tests.test_rti import _nmpc, _setup
+
+#: tolerances of a fully converged HPIPM solve (relative IPM form: all residuals checked)
+TIGHT = {"mode": "speed", "warm_start": False, "iter_max": 100}
+TIGHT.update(tol_comp=1e-11, tol_stat=1e-11, tol_eq=1e-11, tol_ineq=1e-11)
+
+
+@pytest.fixture(scope="module")
+def points():
+    """Transcription and linearisation points (w, p) of the primary QP from a short closed
+    loop, plus one point with active speed and no-go slacks and one with a roll overshoot."""
+    _, setup = _setup(6.0)
+    ctrl = _nmpc(setup)
+    tr = ctrl.transcription
+    solver = RtiSolver(tr)
+    ctrl.solver = solver
+    rec = []
+    qp = solver._qps[False]
+    step = qp.step
+    qp.step = lambda w, p: rec.append((w.copy(), p.copy())) or step(w, p)
+    simulate(setup)
+    pts = [rec[0], rec[len(rec) // 2], rec[-1]]
+    w, p = rec[0]
+    active = p.copy()
+    active[0] = tr.limits.u_max_mps + 0.3  # x0 faster than u_max
+    active[5] = active[9] = active[11] + 0.2  # heading (and its reference) inside the no-go
+    active[12] = 1.0  # zone, no-go constraint on
+    w, p = rec[-1]
+    rolled = p.copy()
+    rolled[4] = tr.limits.roll_max_rad + math.radians(3.0)  # x0 heeled beyond 25 deg
+    return tr, pts, (rec[0][0], active), (w, rolled)
+
+
+def _compare(tr, ubw, w, p):
+    """Steps of the direct driver (converged) and of CasADi conic + qpOASES (exact active
+    set, the NLP's shared slacks) from ``w``; returns both and the driver."""
+    w = np.clip(w, tr.lbw, ubw)
+    new = HpipmQp(tr, ubw, **TIGHT)
+    ok_new, w_new = new.step(w, p)
+    ok_ref, w_ref = ConicQp(tr, ubw, "qpoases", 1e-6, True, {"printLevel": "none"}).step(w, p)
+    assert ok_new and ok_ref
+    return w, w_new, w_ref, new
+
+
+@pytest.mark.parametrize("soft", [False, True])
+def test_step_matches_conic_path(points, soft):
+    tr, pts, _, _ = points
+    ubw = tr.ubw_soft if soft else tr.ubw
+    for w0, p in pts[1:] if soft else pts:
+        w, w_new, w_ref, _ = _compare(tr, ubw, w0, p)
+        assert np.max(np.abs(w_new - w_ref)) <= 1e-5 * np.max(np.abs(w_ref - w))
+
+
+def test_step_with_active_slacks(points):
+    """Speed and no-go slacks active (hard roll bound set), then the roll slack (soft set);
+    HPIPM's separate lower/upper slacks: one of each pair is zero, the other is the NLP's."""
+    tr, _, (w0, p_active), (w1, p_rolled) = points
+    for ubw, w, p, slot in ((tr.ubw, w0, p_active, [0, 2]), (tr.ubw_soft, w1, p_rolled, [1])):
+        w, w_new, w_ref, new = _compare(tr, ubw, w, p)
+        assert np.max(np.abs(w_new - w_ref)) <= 1e-5 * np.max(np.abs(w_ref - w))
+        assert np.all(tr.slacks(w_ref)[:, slot].max(axis=0) > 1e-3), "slacks not active"
+        sa, sb = new._lay["src_sa"], new._lay["src_sb"]  # (ls, us) of two-sided rows
+        assert np.max(np.minimum(new.sol[sa], new.sol[sb])[sa != sb]) < 1e-9
+        lam_lg = new._lay["sol_off"]["lam_lg"]  # no-go row: its infinite lower side is masked
+        assert all(new.sol[lam_lg[k] + 2] == 0.0 for k in range(1, tr.horizon + 1))
+
+
+def test_fixed_point_multipliers_are_ipopts(points):
+    """From IPOPT's solution the step is zero and the multipliers are IPOPT's (the no-go
+    rows are degenerate while the constraint is off: row and slack-bound multipliers then
+    only have a fixed sum); the dynamics multipliers need ``comp_dual_sol_eq``."""
+    tr, pts, _, _ = points
+    w0, p = pts[0]
+    ref = IpoptSolver(tr).solve(p, w0)
+    assert ref.success
+    rows = np.ones(tr.n_g, dtype=bool)
+    rows[8 + 13 * np.arange(tr.horizon) + 8 + 4] = p[12] != 0.0
+    for extra in ({"comp_dual_sol_eq": 1}, {}):
+        qp = HpipmQp(tr, tr.ubw, **{**TIGHT, "mode": "speed_abs", **extra})
+        ok, w_new = qp.step(ref.w, p)
+        assert ok and np.max(np.abs(w_new - ref.w)) < 1e-5
+        lam, scale, check = qp.multipliers(tr.n_g), np.max(np.abs(ref.lam_g)), rows.copy()
+        if not extra:  # speed_abs computes no equality duals: dynamics and X_0 rows are 0
+            gap = 8 + 13 * np.arange(tr.horizon)[:, None] + np.arange(8)
+            gap = np.r_[np.arange(8), gap.ravel()]
+            assert np.all(lam[gap] == 0.0)
+            check[gap] = False
+        assert np.max(np.abs(lam - ref.lam_g)[check]) < 1e-6 * scale
+
+
+def test_infeasible_qp_fails_cleanly(points):
+    """A heel the hard roll bound cannot recover from: no crash, ``ok`` False, and the next
+    (feasible) QP of the same object succeeds again (cold restart after a failure)."""
+    tr, pts, _, _ = points
+    w, p = pts[-1]
+    bad = p.copy()
+    bad[4], bad[2] = math.radians(40.0), 1.0  # 40 deg heel, rolling further at 1 rad/s
+    qp = HpipmQp(tr, tr.ubw)
+    ok, w_new = qp.step(np.clip(w, tr.lbw, tr.ubw), bad)
+    assert not ok and not qp.stats["success"] and qp.stats["return_status"] != "success"
+    assert w_new.shape == w.shape
+    ok, _ = qp.step(np.clip(w, tr.lbw, tr.ubw), p)
+    assert ok and qp.stats["success"]
+    res = RtiSolver(tr, fallback="none").solve(bad, w)
+    assert res.status == "qpfail" and not res.success
+    assert RtiSolver(tr, fallback="none").solve(bad, w, soft=True).success
