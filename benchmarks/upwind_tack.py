@@ -1,13 +1,14 @@
 """Upwind variants: speed made good to windward, along-track lag and one tack, before/after.
 
-Run: ``python benchmarks/upwind_tack.py [--seeds 3] [--duration 400]``. Writes
+Run: ``python benchmarks/upwind_tack.py [--seeds 3] [--workers 2]``. Writes
 ``docs/upwind-variants.md`` (the table) and ``docs/tack-before-after.png`` (one tack of the
 spec-literal controller beside the shipped one: heading, speed, sail, rudder, roll).
 
-Each variant sails one upwind leg of the comb's second leg (0.5 m/s into the paper's
-variable wind, corridor d = 10 m) from the close-hauled tack, and adds one deviation to the
-previous row; the last row is what ``paper-comb`` ships. Metrics after the first 100 s:
-mean / max |x_e|, max |y_e| (whole leg), tacks, speed made good to windward (m/s), max roll.
+Each variant sails the first two legs of ``paper-comb`` (2000 s: the reach, the corner, then
+the upwind leg at 0.5 m/s into the paper's variable wind, corridor d = 10 m) and adds one
+deviation to the previous row; the last row is what ``paper-comb`` ships. Metrics of leg 2
+after its first 100 s (the acceptance window): mean / max |x_e|, speed made good along the
+leg (m/s); over the whole leg: max |y_e| and tacks; max roll over the run.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from __future__ import annotations
 import argparse
 import copy
 import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 import matplotlib
@@ -39,7 +42,8 @@ def variants() -> list[tuple[str, dict, dict]]:
     """(label, controller overrides, guidance overrides), cumulative."""
     spec = (
         {"P": PAPER_P, "R": PAPER_P, "nogo_resume": "crossing"},
-        {"tack_lead_s": 0.0, "k4": 0.05, "polar_margin": 0.9},
+        {"tack_lead_s": 0.0, "k4": 0.05, "polar_margin": 0.9, "corner_tack_s": 0.0}
+        | {"corner_lead_s": 0.0, "zigzag_speed_floor": 0.0},
     )
     rows = [("spec as written (paper weights, [A13] literal)", *spec)]
     c, g = copy.deepcopy(spec)
@@ -51,40 +55,55 @@ def variants() -> list[tuple[str, dict, dict]]:
     g["tack_lead_s"] = ship_g["tack_lead_s"]
     rows.append((f"+ tack on y_e predicted {ship_g['tack_lead_s']:g} s ahead", dict(c), dict(g)))
     g["k4"], g["polar_margin"] = ship_g["k4"], ship_g["polar_margin"]
-    label = f"+ k4 = {ship_g['k4']:g}, U_max = {ship_g['polar_margin']:g} x polar (shipped)"
+    label = f"+ k4 = {ship_g['k4']:g}, U_max = {ship_g['polar_margin']:g} x polar"
+    rows.append((label, dict(c), dict(g)))
+    g["corner_tack_s"] = ship_g["corner_tack_s"]
+    rows.append((f"+ last tack timed for the corner ({g['corner_tack_s']:g} s)", dict(c), dict(g)))
+    g["corner_lead_s"] = ship_g["corner_lead_s"]
+    label = f"+ steer by the next leg {g['corner_lead_s']:g} s before a corner"
+    rows.append((label, dict(c), dict(g)))
+    g["zigzag_speed_floor"] = ship_g["zigzag_speed_floor"]
+    label = f"+ zigzag speed floor {g['zigzag_speed_floor']:g} x U_max (shipped)"
     rows.append((label, dict(c), dict(g)))
     return rows
 
 
-def scenario(duration: float, seed: int, ctrl: dict, guid: dict):
+def scenario(seed: int, ctrl: dict, guid: dict):
     data = shipped()
-    data["scenario"].update({"duration_s": duration, "seed": seed})
-    data["initial"] = {"u_mps": 1.0, "heading_deg": 50.0, "sail_deg": -24.0}
-    data["reference"]["legs"] = [{"duration_s": duration, "speed_mps": 0.5, "course_deg": 0.0}]
+    data["scenario"].update({"duration_s": 2000.0, "seed": seed})
     data["controller"].update(ctrl)
     data["guidance"].update(guid)
     return parse_scenario(data, "upwind-variant")
 
 
-def measure(result, metrics: dict) -> dict[str, float]:
-    t = result.t_s
-    late = t >= 100.0
-    xe = np.abs(result["x_e_m"])
-    return {
-        "xe_mean": float(np.mean(xe[late])),
-        "xe_max": float(np.max(xe[late])),
-        "ye_max": float(np.max(np.abs(result["y_e_m"]))),
-        "tacks": float(metrics["legs"][0]["tacks"]),
-        "smg": float((result["x_m"][-1] - result["x_m"][0]) / (t[-1] - t[0])),
-        "roll": float(metrics["max_abs_roll_deg"]),
+FIGURE_COLUMNS = ("t_s", "tack", "psi_rad", "u_mps", "delta_s_rad", "delta_r_rad", "phi_rad")
+
+
+def measure(task: tuple[int, int, dict, dict]) -> tuple[int, int, dict, dict | None]:
+    """Run one (variant, seed); returns its leg-2 metrics and, for seed 1, the columns of
+    the tack figure."""
+    i, seed, ctrl, guid = task
+    scen = scenario(seed, ctrl, guid)
+    res = simulate_scenario(scen)
+    m = summarize(scen, res)["metrics"]
+    leg = m["legs"][1]
+    row = {
+        "xe_mean": leg["x_e_settled_mean_m"],
+        "xe_max": leg["x_e_settled_max_m"],
+        "ye_max": leg["y_e_max_m"],
+        "tacks": float(leg["tacks"]),
+        "smg": leg["made_good_mps"],
+        "roll": float(m["max_abs_roll_deg"]),
     }
+    cols = {k: np.asarray(res[k]) if k != "t_s" else res.t_s for k in FIGURE_COLUMNS}
+    return i, seed, row, (cols if seed == 1 else None)
 
 
-def tack_window(result, index: int = 3, before_s: float = 3.0, after_s: float = 25.0):
+def tack_window(result, index: int = 4, before_s: float = 3.0, after_s: float = 25.0):
     tack = result["tack"]
-    switches = np.flatnonzero(tack[1:] != tack[:-1]) + 1
+    switches = np.flatnonzero(tack[1:] != tack[:-1]) + 1  # the first is the leg-2 entry
     k = switches[min(index, len(switches) - 1)]
-    t = result.t_s
+    t = result["t_s"]
     mask = (t >= t[k] - before_s) & (t <= t[k] + after_s)
     return t[mask] - t[k], mask
 
@@ -102,7 +121,7 @@ def tack_figure(before, after, path: Path) -> None:
                             "roll (deg)"), strict=True):  # fmt: skip
         a.set_ylabel(name)
         a.legend(fontsize=8, loc="best")
-    ax[0].set_title("one tack (the 4th) on the upwind leg, t = 0 at the tack command")
+    ax[0].set_title("one tack (the 4th of leg 2), t = 0 at the tack command")
     ax[-1].set_xlabel("t - t_tack (s)")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -112,26 +131,28 @@ def tack_figure(before, after, path: Path) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--duration", type=float, default=400.0)
+    ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--docs", default=str(Path(__file__).resolve().parents[1] / "docs"))
     args = ap.parse_args()
     docs = Path(args.docs)
     docs.mkdir(parents=True, exist_ok=True)
+    rows = variants()
+    seeds = range(1, args.seeds + 1)
+    tasks = [(i, seed, c, g) for i, (_, c, g) in enumerate(rows) for seed in seeds]
+    found: dict[int, list[dict]] = {i: [] for i in range(len(rows))}
+    kept = {}
+    with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
+        for i, _seed, row, cols in pool.map(measure, tasks):
+            found[i].append(row)
+            if cols is not None:
+                kept[i] = cols
     lines = [
         "| variant (cumulative) | mean \\|x_e\\| m | max \\|x_e\\| m | max \\|y_e\\| m | tacks "
         "| speed made good m/s | max roll deg |",
         "|---|---|---|---|---|---|---|",
     ]
-    kept = {}
-    for i, (label, ctrl, guid) in enumerate(variants()):
-        rows = []
-        for seed in range(1, args.seeds + 1):
-            scen = scenario(args.duration, seed, ctrl, guid)
-            res = simulate_scenario(scen)
-            rows.append(measure(res, summarize(scen, res)["metrics"]))
-            if seed == 1 and i in (0, len(variants()) - 1):
-                kept[i] = res
-        cell = {k: (min(r[k] for r in rows), max(r[k] for r in rows)) for k in rows[0]}
+    for i, (label, _, _) in enumerate(rows):
+        cell = {k: (min(r[k] for r in found[i]), max(r[k] for r in found[i])) for k in found[i][0]}
 
         def rng(k: str, fmt: str = ".2f", cell: dict = cell) -> str:
             lo, hi = cell[k]
@@ -143,13 +164,13 @@ def main() -> None:
         )
         print(lines[-1], flush=True)
     header = (
-        f"Upwind leg, 0.5 m/s into the paper's variable wind, d = 10 m, {args.duration:.0f} s, "
-        f"seeds 1-{args.seeds} (ranges over seeds); paper: mean 1.75 m, max 3.28 m.\n"
-        f"Generated by `python benchmarks/upwind_tack.py --seeds {args.seeds} "
-        f"--duration {args.duration:.0f}`.\n\n"
+        "paper-comb legs 1-2 (2000 s), leg 2 = 0.5 m/s into the paper's variable wind, "
+        f"d = 10 m; x_e and speed made good after the leg's first 100 s; seeds 1-{args.seeds} "
+        "(ranges over seeds); paper: mean 1.75 m, max 3.28 m.\n"
+        f"Generated by `python benchmarks/upwind_tack.py --seeds {args.seeds}`.\n\n"
     )
     (docs / "upwind-variants.md").write_text(header + "\n".join(lines) + "\n")
-    tack_figure(kept[0], kept[len(variants()) - 1], docs / "tack-before-after.png")
+    tack_figure(kept[0], kept[len(rows) - 1], docs / "tack-before-after.png")
     print(f"wrote {docs / 'upwind-variants.md'}, {docs / 'tack-before-after.png'}")
 
 

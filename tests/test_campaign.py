@@ -12,8 +12,9 @@ import pytest
 
 from sailnmpc.campaign import build_campaign, expand, run_campaign
 from sailnmpc.campaign.cli import add_sweep_parser
+from sailnmpc.campaign.edit import parse_values
 from sailnmpc.campaign.runner import execute_run
-from sailnmpc.campaign.spec import load_campaign_file, parse_values
+from sailnmpc.campaign.spec import load_campaign_file
 from sailnmpc.scenarios.schema import ScenarioError
 
 TINY = """
@@ -278,3 +279,25 @@ def test_dask_without_distributed_is_a_one_line_error(scenario_file, tmp_path, m
     with pytest.raises(ScenarioError, match=r"needs the optional package 'distributed'"):
         run_campaign(spec, tmp_path / "out", dask="tcp://127.0.0.1:8786")
     assert not (tmp_path / "out").exists()
+
+
+def test_report_metrics_give_a_per_run_table(scenario_file, tmp_path):
+    path = scenario_file(TINY, name="tiny.toml")
+    camp = tmp_path / "camp.toml"
+    camp.write_text(
+        f'[campaign]\nscenario = "{path}"\nseeds = 2\n'
+        'report_metrics = ["legs.2.tacks", "max_abs_roll_deg", "no.such.metric"]\n'
+    )
+    section, folder = load_campaign_file(camp)
+    spec = build_campaign("", file_section=section, file_dir=folder)
+    agg = run_campaign(spec, tmp_path / "out", workers=1)
+    lines = agg["report"].splitlines()
+    start = lines.index("per run: legs.2.tacks, max_abs_roll_deg, no.such.metric")
+    rows = {ln.split()[0]: ln.split()[1:] for ln in lines[start + 1 : start + 4]}
+    assert set(rows) == {"seed=1", "seed=2", "max"}
+    rolls = [e["metrics"]["max_abs_roll_deg"] for e in agg["runs"]]
+    assert float(rows["max"][1]) == pytest.approx(max(rolls), abs=1e-3)
+    assert rows["seed=1"][2] == "-" and rows["max"][2] == "-"
+    camp.write_text(f'[campaign]\nscenario = "{path}"\nreport_metrics = ["bad name"]\n')
+    with pytest.raises(ScenarioError, match="report_metrics"):
+        load_campaign_file(camp)

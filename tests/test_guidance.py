@@ -393,3 +393,35 @@ def test_corner_tack_reaches_the_corner_near_the_path(leg_s, next_course):
         assert np.abs(log[: corner_k + 1, 2]).max() <= p.corridor_m + 1.0
     assert errs[8.0] < 3.0
     assert errs[8.0] <= errs[0.0] + 1.0
+
+
+def test_anticipated_leg_projects_the_reference_point_onto_the_next_line():
+    traj = StraightLegTrajectory(COMB)
+    assert traj.anticipated(990.0, 0.0) == traj.sample(990.0)
+    assert traj.anticipated(990.0, 5.0) == traj.sample(990.0)  # 10 s left > 5 s lead
+    s = traj.anticipated(997.0, 5.0)
+    # next leg (north through the corner (0, 1000)); the point (0, 997) projects onto it at
+    # the corner itself, since the legs are perpendicular
+    assert s.leg == 1 and s.course_rad == 0.0 and s.speed_mps == 0.5
+    assert (s.x_d_m, s.y_d_m) == pytest.approx((0.0, 1000.0))
+    oblique = StraightLegTrajectory([(100.0, 1.0, 0.0), (100.0, 1.0, 45 * DEG)])
+    s = oblique.anticipated(98.0, 5.0)  # point 2 m before the corner (100, 0)
+    along = -2.0 * math.cos(45 * DEG)
+    assert (s.x_d_m, s.y_d_m) == pytest.approx((100.0 + along * math.cos(45 * DEG),
+                                                along * math.sin(45 * DEG)))  # fmt: skip
+    assert traj.anticipated(2990.0, 50.0) == traj.sample(2990.0)  # no leg after the last
+
+
+def test_corner_lead_turns_early_but_logs_the_true_errors():
+    p = GuidanceParams(corner_lead_s=5.0)
+    traj = StraightLegTrajectory(COMB)
+    guid = TrajectoryGuidance(traj, p, ConstantSpeedLimit(2.0))
+    state = np.array([1.0, 0, 0, 0, 0, 90 * DEG, 0.3, 996.0, 0, 0])  # on leg 1, 4 s to go
+    ref = guid(996.0, state, WindSample(12.0, 0.0))
+    assert ref.mode == 2 and ref.tack == 1  # already sailing the upwind leg's zigzag
+    assert (ref.x_e_m, ref.y_e_m) == pytest.approx(traj.errors(996.0, 0.3, 996.0))
+    assert (ref.x_d_m, ref.y_d_m) == pytest.approx(traj.position(996.0))
+    guid, log = kinematic_run(COMB, 0.0, 1100.0, params=p)
+    t = log[:, 0]
+    assert set(log[(t > 995.05) & (t <= 1000), 3]) == {2.0}
+    assert set(log[(t > 0) & (t < 994.95), 3]) == {1.0}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from sailnmpc.analysis.metrics import constraint_violations, leg_metrics, nogo_violations
 from sailnmpc.model.params import Limits
@@ -56,3 +57,20 @@ def test_leg_metrics_are_absolute_values_per_leg():
     legs = leg_metrics(res, [0.95, 1.95])
     assert legs[0]["x_e_mean_m"] == 3.0 and legs[0]["D_max_m"] == 5.0
     assert legs[1]["y_e_max_m"] == 0.0 and legs[1]["D_mean_m"] == 1.0
+
+
+def test_leg_metrics_settled_window_and_speed_made_good():
+    # one 20 s leg at U_A = 0.5 m/s; x_e falls behind 0.1 m/s for 10 s, then holds at -1 m
+    n = 201
+    t = 0.1 * np.arange(n)
+    x_e = np.where(t < 10.0, -0.1 * t, -1.0) + 0.0
+    res = _result(n, x_e_m=x_e)
+    leg = leg_metrics(res, [20.0], [0.5], settle_s=5.0)[0]
+    settled = np.abs(x_e[t > 5.0 + 1e-9])
+    assert leg["x_e_settled_max_m"] == 1.0
+    assert leg["x_e_settled_mean_m"] == pytest.approx(settled.mean())
+    # made good = U_A + (x_e(end) - x_e(start of window)) / window
+    slope = (x_e[-1] - x_e[t > 5.0 + 1e-9][0]) / (t[-1] - t[t > 5.0 + 1e-9][0])
+    assert leg["made_good_mps"] == pytest.approx(0.5 + slope)
+    assert "made_good_mps" not in leg_metrics(res, [20.0], settle_s=5.0)[0]
+    assert "x_e_settled_max_m" not in leg_metrics(res, [20.0], settle_s=30.0)[0]

@@ -84,7 +84,8 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
             )[0]
     ends = _leg_ends(scen)
     if ends is not None:
-        m["legs"] = metrics.leg_metrics(result, ends)
+        speeds = [leg.speed_mps for leg in scen.reference.legs]
+        m["legs"] = metrics.leg_metrics(result, ends, speeds, scen.analysis.leg_settle_s)
     expanded = scen.model_dump(mode="json")
     if controller is not None:
         expanded["controller"] = controller.model_dump(mode="json")

@@ -154,13 +154,26 @@ def phase_metrics(
     return phases
 
 
-def leg_metrics(result: Result, leg_ends_s: list[float]) -> list[dict[str, float]]:
-    """Table 9: per leg, |x_e|, |y_e| and D = sqrt(x_e^2 + y_e^2) max / min / mean (m)."""
+def leg_metrics(
+    result: Result,
+    leg_ends_s: list[float],
+    leg_speeds_mps: list[float] | None = None,
+    settle_s: float = 100.0,
+) -> list[dict[str, float]]:
+    """Table 9: per leg, |x_e|, |y_e| and D = sqrt(x_e^2 + y_e^2) max / min / mean (m).
+
+    Also, over the settled part of the leg (after its first ``settle_s`` seconds, the window
+    of the upwind-leg acceptance): ``x_e_settled_mean_m`` / ``x_e_settled_max_m`` (|x_e|, m)
+    and, when ``leg_speeds_mps`` (the reference speed U_A of each leg) is given,
+    ``made_good_mps``: the speed made good along the leg's course, U_A + (x_e(end) -
+    x_e(start)) / duration (x_e signed, positive ahead of the reference point).
+    """
     t = result.t_s
     legs = []
     start = 0.0
     for i, end in enumerate(leg_ends_s):
         mask = (t > start + _TOL if i else t >= 0.0) & (t <= end + _TOL)
+        settled = mask & (t > start + settle_s + _TOL)
         start = end
         if not np.any(mask):
             continue
@@ -173,5 +186,15 @@ def leg_metrics(result: Result, leg_ends_s: list[float]) -> list[dict[str, float
         entry.update(_stats(ye, "y_e", "m"))
         entry.update(_stats(dist, "D", "m"))
         entry["tacks"] = int(np.sum((tack[1:] != tack[:-1]) & (tack[:-1] != 0) & (tack[1:] != 0)))
+        if np.count_nonzero(settled) >= 2:
+            xs = result["x_e_m"][settled]
+            entry["settle_s"] = float(settle_s)
+            entry["x_e_settled_mean_m"] = float(np.mean(np.abs(xs)))
+            entry["x_e_settled_max_m"] = float(np.max(np.abs(xs)))
+            if leg_speeds_mps is not None:
+                ts = t[settled]
+                slope = (xs[-1] - xs[0]) / (ts[-1] - ts[0])
+                entry["made_good_mps"] = float(leg_speeds_mps[i] + slope)
+                entry["reference_mps"] = float(leg_speeds_mps[i])
         legs.append(entry)
     return legs

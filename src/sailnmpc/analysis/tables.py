@@ -113,7 +113,17 @@ def table9(metrics: dict, paper: dict) -> str:
                 prow += [_fmt(v) for v in pl.get(q, [None] * 3)]
             prow.append("-")
             body.append(prow)
-    return "Table 9 (trajectory tracking errors, absolute values)\n" + _grid(header, body)
+    text = "Table 9 (trajectory tracking errors, absolute values)\n" + _grid(header, body)
+    settled = [
+        f"  leg {i + 1} after its first {leg['settle_s']:g} s: mean |x_e| "
+        f"{leg['x_e_settled_mean_m']:.2f} m, max {leg['x_e_settled_max_m']:.2f} m, "
+        f"speed made good {leg['made_good_mps']:.3f} m/s (reference {leg['reference_mps']:.2f})"
+        for i, leg in enumerate(metrics.get("legs", []))
+        if "made_good_mps" in leg
+    ]
+    if settled:
+        text += "\n" + "\n".join(settled)
+    return text
 
 
 def run_tables(metrics: dict, paper: dict) -> str:

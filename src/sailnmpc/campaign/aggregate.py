@@ -202,6 +202,7 @@ def write_campaign(
         ],
         "seeds": spec.seeds,
         "capsize_deg": spec.capsize_deg,
+        "report_metrics": list(spec.report_metrics),
         "totals": totals(entries, wall_time_s),
         "distributions": distributions(entries),
         "runs": entries,
@@ -232,6 +233,29 @@ def _table9_rows(dist: dict[str, dict[str, float]]) -> list[str]:
     return rows
 
 
+def per_run_rows(entries: list[dict[str, Any]], names: list[str]) -> list[str]:
+    """A table of the named (flattened) metrics, one row per run, then the largest value of
+    each over the runs; ``-`` where a run lacks the metric."""
+    if not names or not entries:
+        return []
+    width = max(len(e["run_id"]) for e in entries)
+    lines = ["per run: " + ", ".join(names)]
+    worst: list[float] = [-math.inf] * len(names)
+    for e in entries:
+        cells = []
+        for i, name in enumerate(names):
+            v = e["metrics"].get(name)
+            if isinstance(v, int | float) and math.isfinite(v):
+                cells.append(f"{v:9.3f}")
+                worst[i] = max(worst[i], float(v))
+            else:
+                cells.append(f"{'-':>9s}")
+        lines.append(f"  {e['run_id']:<{width}s} " + " ".join(cells))
+    cells = [f"{w:9.3f}" if math.isfinite(w) else f"{'-':>9s}" for w in worst]
+    lines.append(f"  {'max':<{width}s} " + " ".join(cells))
+    return lines
+
+
 def report_text(agg: dict[str, Any]) -> str:
     """The text report printed at the end of a sweep."""
     t = agg["totals"]
@@ -257,6 +281,7 @@ def report_text(agg: dict[str, Any]) -> str:
     if rows:
         lines.append("Table 9 spread over the ok runs (mean +- std over runs):")
         lines += rows
+    lines += per_run_rows(agg["runs"], agg.get("report_metrics", []))
     failed = [e for e in agg["runs"] if e["status"] != "ok"]
     for e in failed[:10]:
         lines.append(f"  failed {e['run_id']}: {e['status']}: {e['message']}")

@@ -85,7 +85,8 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def spec_from_args(args: argparse.Namespace) -> Any:
     """The :class:`~sailnmpc.campaign.spec.CampaignSpec` an argparse namespace describes."""
-    from sailnmpc.campaign.spec import build_campaign, load_campaign_file, parse_assignment
+    from sailnmpc.campaign.edit import parse_assignment
+    from sailnmpc.campaign.spec import build_campaign, load_campaign_file
 
     if args.capsize_deg is not None and not 0.0 < args.capsize_deg <= 180.0:
         raise ScenarioError(f"--capsize-deg: expected 0 < deg <= 180 (got {args.capsize_deg})")

@@ -28,16 +28,8 @@ from pathlib import Path
 from typing import Any
 
 from sailnmpc.campaign.aggregate import classify, is_done, record
-from sailnmpc.campaign.spec import (
-    CampaignSpec,
-    RunSpec,
-    _clean,
-    _fmt,
-    _path_parts,
-    rotate_data,
-    run_id,
-    set_path,
-)
+from sailnmpc.campaign.edit import _clean, _fmt, _path_parts, rotate_data, run_id, set_path
+from sailnmpc.campaign.spec import CampaignSpec, RunSpec
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.outputs import check_writable

@@ -34,10 +34,16 @@ class GuidanceParams:
     beta_u_min_mps : beta is set to 0 below this surge speed (m/s), spec [A16].
     denom_eps_m2 : singularity guard eps_D of the Lyapunov law (m^2), spec [A14].
     zigzag_cos_min : lower guard of cos(psi_d - psi_A + beta) in the zigzag law, spec 5.3.
+    zigzag_speed_floor : the zigzag speed law never asks for less than this fraction of U_max
+        (a deviation: slowed to steerage speed close-hauled, the boat stalls and its next tack
+        fails; 0 = the paper's clamp at ``u_min_mps``); must be < 1.
     min_tack_interval_s : anti-chattering: minimum time between two tacks (s).
     corner_tack_s : when another leg follows, the zigzag also tacks towards the path once coming
         back would take the time left on the leg, ``|y_e| / |dy_e/dt| + corner_tack_s`` (s);
         0 disables it (the paper).
+    corner_lead_s : the guidance steers by the next leg this long before each corner (s), with
+        the next leg's reference point extrapolated back from the corner (a deviation: the
+        boat turns before the corner rather than after it); 0 = the paper.
     tack_lead_s : the zigzag switches side when the cross-track error predicted this far ahead
         (s) reaches the corridor, ``y_e + tack_lead_s * dy_e/dt`` (0: the paper's rule on y_e).
     tack_complete_tol_rad : a tack counts as complete once the heading is on the commanded side
@@ -64,9 +70,11 @@ class GuidanceParams:
     beta_u_min_mps: float = 0.3
     denom_eps_m2: float = 1e-3
     zigzag_cos_min: float = 0.2
+    zigzag_speed_floor: float = 0.0
     min_tack_interval_s: float = 10.0
     tack_lead_s: float = 3.0
     corner_tack_s: float = 0.0
+    corner_lead_s: float = 0.0
     tack_complete_tol_rad: float = math.radians(20.0)
     zigzag_exit_margin_rad: float = math.radians(5.0)
     zigzag_entry: str = "heading"
@@ -90,6 +98,8 @@ class GuidanceParams:
                 raise ValueError(f"guidance.{name}: must be > 0")
         if self.zigzag_cos_min > 1.0:
             raise ValueError("guidance.zigzag_cos_min: must be <= 1")
+        if self.zigzag_speed_floor >= 1.0:
+            raise ValueError("guidance.zigzag_speed_floor: must be < 1")
         if not 0.0 < self.no_go_half_rad < math.pi / 2:
             raise ValueError("guidance.no_go_half_rad: must lie in (0, pi/2)")
         if self.no_go_half_rad + self.overshoot_rad >= math.pi:

@@ -17,7 +17,7 @@ import numpy as np
 
 from sailnmpc.control.base import Reference, WindSample
 from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading
-from sailnmpc.guidance.trajectory import StraightLegTrajectory
+from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
 from sailnmpc.guidance.zigzag import (
     ZigzagStateMachine,
     zigzag_active_for,
@@ -137,13 +137,18 @@ class TrajectoryGuidance:
         self._t_prev = t
         return math.atan2(self._wind_s, self._wind_c)
 
+    def _time_to_corner(self, t: float) -> float:
+        """Time (s) until the guidance switches to the next leg (``corner_lead_s`` early)."""
+        t_left = self.trajectory.time_to_corner(t) - self.params.corner_lead_s
+        return t_left if t_left > 0.0 else math.inf
+
     def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
         """Reference for the sample starting at ``t`` (s) from the 10-entry state
         [u, v, p, r, phi, psi, x, y, delta_s, delta_r] and the current wind."""
         p = self.params
         vals = state.tolist() if hasattr(state, "tolist") else list(state)
         u, v, _, _, phi, psi, x, y = vals[:8]
-        path = self.trajectory.sample(t)
+        path = self.trajectory.anticipated(t, p.corner_lead_s)
         psi_a = path.course_rad
         psi_a_dot = path.course_rate_radps
         u_a = path.speed_mps
@@ -153,6 +158,7 @@ class TrajectoryGuidance:
         dy = y - path.y_d_m
         x_e = c * dx + s * dy
         y_e = -s * dx + c * dy
+        true = path if path.leg == self.trajectory.leg_index(t) else self.trajectory.sample(t)
         beta = drift_angle(u, v, phi, p)
         psi_tw = self._wind_direction(t, wind.from_rad)
 
@@ -170,9 +176,7 @@ class TrajectoryGuidance:
             cphi = math.cos(phi)
             x_dot = u * math.cos(psi) - v * cphi * math.sin(psi)
             y_dot = u * math.sin(psi) + v * cphi * math.cos(psi)
-            sigma = zz.update(
-                t, psi, psi_tw, y_e, -s * x_dot + c * y_dot, self.trajectory.time_to_corner(t)
-            )
+            sigma = zz.update(t, psi, psi_tw, y_e, -s * x_dot + c * y_dot, self._time_to_corner(t))
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)
             speed = zigzag_speed(u_a, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
@@ -189,11 +193,13 @@ class TrajectoryGuidance:
         self.last = GuidanceDiagnostics(
             t, path.leg, speed, u_max, beta, psi_tw, saturated, clipped, tacking, through
         )
+        if true is not path:  # anticipating a corner: log the errors of the true leg
+            x_e, y_e = path_errors(x, y, true.x_d_m, true.y_d_m, true.course_rad)
         return Reference(
             u_mps=speed * math.cos(beta),
             psi_rad=psi_d,
-            x_d_m=path.x_d_m,
-            y_d_m=path.y_d_m,
+            x_d_m=true.x_d_m,
+            y_d_m=true.y_d_m,
             x_e_m=x_e,
             y_e_m=y_e,
             mode=mode,

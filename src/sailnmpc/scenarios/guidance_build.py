@@ -42,6 +42,8 @@ def trajectory_guidance(
             min_tack_interval_s=g.min_tack_interval_s,
             tack_lead_s=g.tack_lead_s,
             corner_tack_s=g.corner_tack_s,
+            corner_lead_s=g.corner_lead_s,
+            zigzag_speed_floor=g.zigzag_speed_floor,
         )
         legs = [
             Leg(leg.duration_s, leg.speed_mps, math.radians(leg.course_deg)) for leg in ref.legs

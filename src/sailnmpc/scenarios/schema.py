@@ -216,6 +216,8 @@ class GuidanceSection(_Strict):
     min_tack_interval_s: NonNegFloat = 10.0
     tack_lead_s: NonNegFloat = 3.0  # anticipate the tack (a deviation); 0 = paper's rule
     corner_tack_s: NonNegFloat = 0.0  # final tack towards the path before a corner; 0 = paper
+    corner_lead_s: NonNegFloat = 0.0  # steer by the next leg this long before a corner; 0 = paper
+    zigzag_speed_floor: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # x U_max; 0 = paper
     polar_margin: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # U_max = margin * polar ([A15])
 
 
@@ -224,6 +226,7 @@ class AnalysisSection(_Strict):
 
     steady_from_s: NonNegFloat | None = None
     settle_s: NonNegFloat = 20.0
+    leg_settle_s: NonNegFloat = 100.0  # trajectory legs: the settled part (x_e_settled_*)
 
 
 class CompareSection(_Strict):
