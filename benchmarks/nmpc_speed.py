@@ -190,15 +190,17 @@ def table(cases: list[tuple[str, float, list[Run]]]) -> str:
     """
     head = (
         "| scenario | back-end | simulated s | median ms | p95 ms | p99 ms | max ms "
-        "| loop ms/sample | speed-up vs ipopt | speed-up vs do-mpc | closed-loop cost (vs ipopt) "
-        "| violations | non-ok | tracking |"
+        "| loop ms/sample | speed-up vs ipopt | speed-up vs do-mpc | speed-up vs opti "
+        "| closed-loop cost (vs ipopt) | violations | non-ok | tracking |"
     )
-    lines = [head, "|" + "---|" * 14]
+    lines = [head, "|" + "---|" * 15]
     for scenario, duration, runs in cases:
         ref = next((r for r in runs if r.name == "ipopt"), None)
         dm = next((r for r in runs if r.name == "do-mpc"), None)
+        op = next((r for r in runs if r.name == "opti"), None)
         med_ref = float(np.median(ref.times)) if ref else math.nan
         med_dm = float(np.median(dm.times)) if dm else math.nan
+        med_op = float(np.median(op.times)) if op else math.nan
         for r in runs:
             t = r.times * 1e3
             med = float(np.median(r.times))
@@ -216,7 +218,8 @@ def table(cases: list[tuple[str, float, list[Run]]]) -> str:
                 f"| {scenario} | {r.name} | {r.duration_s:.0f} | {np.median(t):.3f} | "
                 f"{np.percentile(t, 95):.3f} | {np.percentile(t, 99):.3f} | {np.max(t):.3f} | "
                 f"{r.wall_per_sample_s * 1e3:.3f} | {_ratio(med_ref, med)} | "
-                f"{_ratio(med_dm, med)} | {cost} | {r.violations} | {r.failures} | {track} |"
+                f"{_ratio(med_dm, med)} | {_ratio(med_op, med)} | {cost} | {r.violations} | "
+                f"{r.failures} | {track} |"
             )
     return "\n".join(lines)
 

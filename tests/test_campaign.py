@@ -261,6 +261,24 @@ def test_shipped_campaign_keeps_the_upwind_leg_upwind():
         assert scen["scenario"]["duration_s"] == 600.0
 
 
+@pytest.mark.parametrize(
+    ("name", "count", "duration"),
+    [("paper-comb-upwind", 20, 2000.0), ("paper-comb-wind-speed", 15, 2000.0),
+     ("paper-comb-seeds", 5, 3000.0)],
+)  # fmt: skip
+def test_shipped_acceptance_campaigns_expand(name, count, duration):
+    from sailnmpc.campaign.cli import shipped_campaigns
+
+    section, folder = load_campaign_file(shipped_campaigns()[name])
+    spec = build_campaign("", file_section=section, file_dir=folder)
+    runs = expand(spec)
+    assert len(runs) == count and spec.report_metrics
+    assert {r.scenario["scenario"]["duration_s"] for r in runs} == {duration}
+    for run in runs:  # leg 2 stays upwind however the scenario is turned
+        upwind = run.scenario["reference"]["legs"][1]["course_deg"]
+        assert (upwind - run.scenario["wind"]["from_deg"]) % 360.0 == pytest.approx(0.0)
+
+
 def test_campaign_file_is_strict(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('[campaign]\nscenario = "paper-comb"\nseedz = 3\n')

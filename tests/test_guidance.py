@@ -425,3 +425,18 @@ def test_corner_lead_turns_early_but_logs_the_true_errors():
     t = log[:, 0]
     assert set(log[(t > 995.05) & (t <= 1000), 3]) == {2.0}
     assert set(log[(t > 0) & (t < 994.95), 3]) == {1.0}
+
+
+def test_los_lead_damps_the_overshoot_joining_a_line():
+    # path east, the boat 6 m to its left (north) heading south-east at 1 m/s and turning at
+    # most 5 deg/s: with the LOS acting on y_e predicted 1.5 s ahead it does not cross the line
+    legs = [(120.0, 1.0, 90 * DEG)]
+    over = {}
+    for lead in (0.0, 1.5):
+        p = GuidanceParams(los_lead_s=lead)
+        _, log = kinematic_run(legs, 0.0, 120.0, start=(6.0, 0.0), psi0=135 * DEG, u0=1.0,
+                               rate=5 * DEG, params=p)  # fmt: skip
+        y_e = log[:, 2]
+        over[lead] = max(0.0, y_e.max())  # y_e > 0: south of the eastbound path, past it
+        assert np.abs(y_e[log[:, 0] > 90.0]).max() < 0.2  # converges either way
+    assert over[0.0] > 0.3 and over[1.5] < 0.5 * over[0.0]

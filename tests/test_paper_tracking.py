@@ -92,7 +92,7 @@ def test_full_comb_matches_the_paper_bar(full_comb):
     legs = m["legs"]
     assert m["completed"]
     assert legs[0]["D_mean_m"] <= 0.72 and legs[0]["D_max_m"] <= 5.18
-    assert legs[2]["D_mean_m"] <= 0.56
+    assert legs[2]["D_mean_m"] <= 0.56 and legs[2]["D_max_m"] <= 2.53
     assert legs[1]["y_e_max_m"] <= scen.guidance.corridor_m + 3.0
     after = (result.t_s > 1100.0) & (result.t_s <= 2000.0)
     assert np.mean(np.abs(result["x_e_m"][after])) <= 1.75
@@ -101,12 +101,3 @@ def test_full_comb_matches_the_paper_bar(full_comb):
     assert legs[1]["made_good_mps"] >= 0.49
     for key in ACTUATOR_KEYS + ("roll",):
         assert m["constraint_violations"][key] == 0
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True, reason="leg-3 max D is the overshoot joining the reach: 2.77-2.89 m, seeds 1-5"
-)
-def test_full_comb_leg3_max_distance_within_the_papers(full_comb):
-    _, _, m = full_comb
-    assert m["legs"][2]["D_max_m"] <= 2.53

@@ -70,6 +70,8 @@ def test_no_go_half_angle_is_best_vmg_and_plausible(polar: Polar) -> None:
     vmg = polar.vmg_mps()
     k = int(np.argmax(np.where(polar.twa_rad < math.pi / 2, vmg, -np.inf)))
     assert abs(math.degrees(polar.twa_rad[k]) - half) <= 6.0
+    # the refined optimum (trim and angle free) beats every grid point (max-speed trims)
+    assert vmg[k] <= polar.best_vmg_mps < vmg[k] + 0.1
     # much faster (and more sailable) outside the zone than deep inside it
     assert polar.speed_at(math.radians(10.0)) < 0.3 * float(np.max(polar.speed_mps))
 
@@ -126,7 +128,7 @@ def test_mirror_symmetry_and_wrapping(polar: Polar) -> None:
 
 def test_json_structure_and_files(polar: Polar, tmp_path: Path) -> None:
     d = polar.to_json_dict()
-    assert set(d) == {"wind_speed_mps", "no_go_half_angle_deg", "points"}
+    assert set(d) == {"wind_speed_mps", "no_go_half_angle_deg", "best_vmg_mps", "points"}
     assert d["wind_speed_mps"] == 12.0
     assert d["no_go_half_angle_deg"] == pytest.approx(math.degrees(polar.no_go_half_rad))
     assert len(d["points"]) == 37
@@ -137,6 +139,7 @@ def test_json_structure_and_files(polar: Polar, tmp_path: Path) -> None:
     back = Polar.from_json_dict(json.loads(json.dumps(d)))
     np.testing.assert_allclose(back.speed_mps, polar.speed_mps, atol=1e-6)
     np.testing.assert_allclose(back.sail_rad, polar.sail_rad, atol=1e-7)
+    assert back.best_vmg_mps == pytest.approx(polar.best_vmg_mps, abs=1e-6)
 
     paths = write_polar(polar, tmp_path / "out")
     assert [p.name for p in paths] == ["polar.json", "polar.png"]

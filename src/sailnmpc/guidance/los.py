@@ -44,6 +44,9 @@ class GuidanceParams:
     corner_lead_s : the guidance steers by the next leg this long before each corner (s), with
         the next leg's reference point extrapolated back from the corner (a deviation: the
         boat turns before the corner rather than after it); 0 = the paper.
+    los_lead_s : the LOS laws act on the cross-track error predicted this far ahead (s),
+        ``y_e + los_lead_s * dy_e/dt`` (a deviation: a derivative term that damps the approach
+        to a line, e.g. joining a leg after a corner); 0 = the paper's laws on y_e.
     tack_lead_s : the zigzag switches side when the cross-track error predicted this far ahead
         (s) reaches the corridor, ``y_e + tack_lead_s * dy_e/dt`` (0: the paper's rule on y_e).
     tack_complete_tol_rad : a tack counts as complete once the heading is on the commanded side
@@ -75,6 +78,7 @@ class GuidanceParams:
     tack_lead_s: float = 3.0
     corner_tack_s: float = 0.0
     corner_lead_s: float = 0.0
+    los_lead_s: float = 0.0
     tack_complete_tol_rad: float = math.radians(20.0)
     zigzag_exit_margin_rad: float = math.radians(5.0)
     zigzag_entry: str = "heading"

@@ -172,11 +172,12 @@ class TrajectoryGuidance:
         elif zigzag_active_for(psi_a, psi_tw, p):
             zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
 
+        cphi = math.cos(phi)
+        x_dot = u * math.cos(psi) - v * cphi * math.sin(psi)
+        y_dot = u * math.sin(psi) + v * cphi * math.cos(psi)
+        y_e_rate = -s * x_dot + c * y_dot
         if zz.active:
-            cphi = math.cos(phi)
-            x_dot = u * math.cos(psi) - v * cphi * math.sin(psi)
-            y_dot = u * math.sin(psi) + v * cphi * math.cos(psi)
-            sigma = zz.update(t, psi, psi_tw, y_e, -s * x_dot + c * y_dot, self._time_to_corner(t))
+            sigma = zz.update(t, psi, psi_tw, y_e, y_e_rate, self._time_to_corner(t))
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)
             speed = zigzag_speed(u_a, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
@@ -184,7 +185,8 @@ class TrajectoryGuidance:
         else:
             sigma = 0
             u_max = self.speed_limit(psi_a, wind)
-            cmd = los_guidance(x_e, y_e, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
+            y_los = y_e + p.los_lead_s * y_e_rate
+            cmd = los_guidance(x_e, y_los, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
             speed, psi_d = cmd.speed_mps, cmd.heading_rad
             mode, saturated, clipped, tacking = self.MODE_LOS, cmd.saturated, cmd.clipped, False
 

@@ -78,6 +78,8 @@ class Polar:
     no_go_half_rad : float
         No-go half-angle (rad): the upwind true-wind angle of best velocity made good to
         windward, see :func:`compute_polar`.
+    best_vmg_mps : float
+        That best velocity made good to windward (m/s; NaN when not computed).
     """
 
     wind_speed_mps: float
@@ -88,6 +90,7 @@ class Polar:
     roll_rad: np.ndarray
     sway_mps: np.ndarray
     no_go_half_rad: float
+    best_vmg_mps: float = math.nan
 
     @cached_property
     def _tables(self) -> tuple[list[float], dict[int, list[float]]]:
@@ -196,6 +199,7 @@ class Polar:
         return {
             "wind_speed_mps": float(self.wind_speed_mps),
             "no_go_half_angle_deg": round(math.degrees(self.no_go_half_rad), 6),
+            "best_vmg_mps": round(float(self.best_vmg_mps), 6),
             "points": points,
         }
 
@@ -217,6 +221,7 @@ class Polar:
             roll_rad=col("roll_deg", True),
             sway_mps=col("sway_mps", False),
             no_go_half_rad=math.radians(float(data["no_go_half_angle_deg"])),
+            best_vmg_mps=float(data.get("best_vmg_mps", math.nan)),
         )
 
 
@@ -253,9 +258,10 @@ def _bounds(limits: Limits) -> tuple[list[float], list[float]]:
 
 def _best_vmg_angle(
     bp: BoatParams, limits: Limits, wind_speed: float, start: np.ndarray, twa0: float
-) -> float | None:
+) -> tuple[float, float] | None:
     """Maximise the upwind VMG ``u cos(TWA) - v cos(phi) sin(TWA)`` over the steady states
-    with TWA free in [1, 89] deg, started from the best grid point. Returns TWA (rad) or None."""
+    with TWA free in [1, 89] deg, started from the best grid point. Returns (TWA (rad),
+    VMG (m/s)) or None."""
     z = ca.SX.sym("z", 6)
     twa = z[5]
     g = _steady_residual(z, twa, wind_speed, bp)
@@ -269,7 +275,9 @@ def _best_vmg_angle(
         lbg=0.0,
         ubg=0.0,
     )
-    return float(np.asarray(res["x"]).ravel()[5]) if _is_steady(res) else None
+    if not _is_steady(res):
+        return None
+    return float(np.asarray(res["x"]).ravel()[5]), -float(res["f"])
 
 
 def compute_polar(
@@ -354,7 +362,8 @@ def compute_polar(
         rudder_rad=sols[:, 4],
         roll_rad=sols[:, 2],
         sway_mps=sols[:, 1],
-        no_go_half_rad=refined if refined is not None else float(twa[k]),
+        no_go_half_rad=refined[0] if refined is not None else float(twa[k]),
+        best_vmg_mps=refined[1] if refined is not None else float(vmg[k]),
     )
 
 
@@ -423,24 +432,27 @@ def write_polar(polar: Polar, out_dir: Path) -> list[Path]:
 
 
 def print_polar_table(polar: Polar) -> str:
-    """Text table of the polar: TWA (deg), speed (m/s), sail, rudder, roll (deg), sway (m/s)."""
+    """Text table of the polar: TWA (deg), speed (m/s), sail, rudder, roll (deg), sway and
+    velocity made good to windward (m/s)."""
     lines = [
         f"polar at true wind {polar.wind_speed_mps:g} m/s, "
-        f"no-go half-angle {math.degrees(polar.no_go_half_rad):.1f} deg (best VMG)",
-        f"{'TWA':>6} {'speed':>7} {'sail':>7} {'rudder':>7} {'roll':>6} {'sway':>7}",
-        f"{'deg':>6} {'m/s':>7} {'deg':>7} {'deg':>7} {'deg':>6} {'m/s':>7}",
+        f"no-go half-angle {math.degrees(polar.no_go_half_rad):.1f} deg (best VMG to windward "
+        f"{polar.best_vmg_mps:.3f} m/s)",
+        f"{'TWA':>6} {'speed':>7} {'sail':>7} {'rudder':>7} {'roll':>6} {'sway':>7} {'VMG':>7}",
+        f"{'deg':>6} {'m/s':>7} {'deg':>7} {'deg':>7} {'deg':>6} {'m/s':>7} {'m/s':>7}",
     ]
-    for t, u, s, d, f, v in zip(
+    for t, u, s, d, f, v, g in zip(
         polar.twa_rad,
         polar.speed_mps,
         polar.sail_rad,
         polar.rudder_rad,
         polar.roll_rad,
         polar.sway_mps,
+        polar.vmg_mps(),
         strict=True,
     ):
         lines.append(
             f"{math.degrees(t):6.1f} {u:7.3f} {math.degrees(s):7.2f} "
-            f"{math.degrees(d):7.2f} {math.degrees(f):6.2f} {v:7.3f}"
+            f"{math.degrees(d):7.2f} {math.degrees(f):6.2f} {v:7.3f} {g:7.3f}"
         )
     return "\n".join(lines)

@@ -43,6 +43,7 @@ def trajectory_guidance(
             tack_lead_s=g.tack_lead_s,
             corner_tack_s=g.corner_tack_s,
             corner_lead_s=g.corner_lead_s,
+            los_lead_s=g.los_lead_s,
             zigzag_speed_floor=g.zigzag_speed_floor,
         )
         legs = [

@@ -218,6 +218,7 @@ class GuidanceSection(_Strict):
     corner_tack_s: NonNegFloat = 0.0  # final tack towards the path before a corner; 0 = paper
     corner_lead_s: NonNegFloat = 0.0  # steer by the next leg this long before a corner; 0 = paper
     zigzag_speed_floor: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # x U_max; 0 = paper
+    los_lead_s: NonNegFloat = 0.0  # LOS on y_e predicted this far ahead (s); 0 = paper
     polar_margin: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # U_max = margin * polar ([A15])
 
 
