@@ -99,5 +99,6 @@ def test_full_comb_matches_the_paper_bar(full_comb):
     assert legs[1]["x_e_settled_mean_m"] == pytest.approx(np.mean(np.abs(result["x_e_m"][after])))
     assert legs[1]["x_e_settled_max_m"] <= 3.28  # issue 6: the paper's max after 100 s
     assert legs[1]["made_good_mps"] >= 0.49
-    for key in ACTUATOR_KEYS + ("roll",):
+    for key in ACTUATOR_KEYS + ("roll", "speed"):
         assert m["constraint_violations"][key] == 0
+    assert m["nogo_violations"] == 0  # outside tacks, beyond one sample's wind-direction jump

@@ -69,8 +69,9 @@ def _leg_ends(scen: schema.Scenario) -> list[float] | None:
 def summarize(scen: schema.Scenario, result: Result, controller: Any | None = None) -> dict:
     """The ``summary.json`` content: expanded scenario, metrics, versions."""
     lim = limits(scen.limits)
+    # the direction noise is drawn afresh every sample: the zone's edge jumps by up to 2 x amp
     noise = getattr(scen.wind, "direction_noise_deg", 0.0)
-    m = metrics.basic_metrics(result, lim, math.radians(noise))
+    m = metrics.basic_metrics(result, lim, math.radians(2.0 * noise))
     sched = _schedule(scen)
     if sched is not None:
         settle = scen.analysis.settle_s

@@ -62,9 +62,11 @@ def nogo_violations(result: Result, lim: Limits, tol_rad: float = 0.0) -> int:
     The constraint applies (spec [A13], and the controller's rule) once the boat sails
     outside the zone on the side of its reference; it is off from the moment the reference
     or the heading changes side (a tack) until the heading has left the zone again. A
-    violation is then ``|wrap(psi - psi_tw)| < half - 0.5 deg - tol_rad``, with ``tol_rad``
-    the amplitude of the wind-direction noise: a white-noise wind shift of 5 deg moves the
-    zone's edge further in one sample than the boat can turn.
+    violation is then ``|wrap(psi - psi_tw)| < half - 0.5 deg - tol_rad``. Callers pass as
+    ``tol_rad`` the largest change of the wind direction between two samples (twice the
+    amplitude of the paper's white direction noise, drawn afresh every sample): the zone's
+    edge can move that far in one sample, further than the boat can turn, and the controller
+    sees the new direction only at that sample.
     """
     rel = _wrap(result["psi_rad"] - result["wind_from_rad"])
     ref_rel = _wrap(result["psi_ref_rad"] - result["wind_from_rad"])
