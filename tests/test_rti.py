@@ -66,6 +66,25 @@ def first_sample():
     return tr, p, tr.initial_guess(p)
 
 
+def _assert_same_loop(a, b, angle_deg: float, u_mps: float) -> None:
+    """Two closed loops agree: the median applied rate to 1e-3 rad/s and 80 % of the samples
+    to 0.02 rad/s (bang-bang switching samples aside), heading and roll to ``angle_deg``,
+    surge to ``u_mps``."""
+    d = np.abs(
+        np.column_stack(
+            [
+                a["omega_s_radps"] - b["omega_s_radps"],
+                a["omega_r_radps"] - b["omega_r_radps"],
+            ]
+        )
+    )
+    assert np.median(d) < 1e-3
+    assert np.mean(d < 0.02) > 0.8
+    assert np.max(np.abs(a["psi_rad"] - b["psi_rad"])) < math.radians(angle_deg)
+    assert np.max(np.abs(a["phi_rad"] - b["phi_rad"])) < math.radians(angle_deg)
+    assert np.max(np.abs(a["u_mps"] - b["u_mps"])) < u_mps
+
+
 def test_closed_loop_matches_ipopt(runs):
     """RTI and converged IPOPT loops agree: trajectories, most inputs, and the cost (2 %).
 
@@ -78,19 +97,7 @@ def test_closed_loop_matches_ipopt(runs):
     """
     _, setup, ref = runs["ipopt"]
     _, _, rti = runs["rti"]
-    d = np.abs(
-        np.column_stack(
-            [
-                rti["omega_s_radps"] - ref["omega_s_radps"],
-                rti["omega_r_radps"] - ref["omega_r_radps"],
-            ]
-        )
-    )
-    assert np.median(d) < 1e-3
-    assert np.mean(d < 0.02) > 0.8
-    assert np.max(np.abs(rti["psi_rad"] - ref["psi_rad"])) < math.radians(1.0)
-    assert np.max(np.abs(rti["phi_rad"] - ref["phi_rad"])) < math.radians(1.0)
-    assert np.max(np.abs(rti["u_mps"] - ref["u_mps"])) < 0.02
+    _assert_same_loop(rti, ref, angle_deg=1.0, u_mps=0.02)
     settings = _nmpc(setup).settings
     c_ref, c_rti = _stage_cost(ref, settings), _stage_cost(rti, settings)
     assert abs(c_rti - c_ref) <= 0.02 * c_ref
@@ -102,19 +109,7 @@ def test_direct_hpipm_matches_conic_path(runs):
     above), and the same cost within 0.1 %."""
     _, setup, new = runs["rti"]
     _, _, old = runs["rti-conic"]
-    d = np.abs(
-        np.column_stack(
-            [
-                new["omega_s_radps"] - old["omega_s_radps"],
-                new["omega_r_radps"] - old["omega_r_radps"],
-            ]
-        )
-    )
-    assert np.median(d) < 1e-3
-    assert np.mean(d < 0.02) > 0.8
-    assert np.max(np.abs(new["psi_rad"] - old["psi_rad"])) < math.radians(0.5)
-    assert np.max(np.abs(new["phi_rad"] - old["phi_rad"])) < math.radians(0.5)
-    assert np.max(np.abs(new["u_mps"] - old["u_mps"])) < 0.01
+    _assert_same_loop(new, old, angle_deg=0.5, u_mps=0.01)
     settings = _nmpc(setup).settings
     c_new, c_old = _stage_cost(new, settings), _stage_cost(old, settings)
     assert abs(c_new - c_old) <= 1e-3 * c_old

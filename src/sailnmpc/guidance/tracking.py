@@ -148,7 +148,8 @@ class TrajectoryGuidance:
         p = self.params
         vals = state.tolist() if hasattr(state, "tolist") else list(state)
         u, v, _, _, phi, psi, x, y = vals[:8]
-        path = self.trajectory.anticipated(t, p.corner_lead_s)
+        true = self.trajectory.sample(t)
+        path = self.trajectory.anticipated(t, p.corner_lead_s, true)
         psi_a = path.course_rad
         psi_a_dot = path.course_rate_radps
         u_a = path.speed_mps
@@ -158,7 +159,6 @@ class TrajectoryGuidance:
         dy = y - path.y_d_m
         x_e = c * dx + s * dy
         y_e = -s * dx + c * dy
-        true = path if path.leg == self.trajectory.leg_index(t) else self.trajectory.sample(t)
         beta = drift_angle(u, v, phi, p)
         psi_tw = self._wind_direction(t, wind.from_rad)
 

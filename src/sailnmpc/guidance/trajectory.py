@@ -197,20 +197,21 @@ class StraightLegTrajectory:
             tau = 0.0
         return PathSample(x0 + vx * tau, y0 + vy * tau, leg.course_rad, 0.0, leg.speed_mps, i)
 
-    def anticipated(self, t: float, lead_s: float) -> PathSample:
+    def anticipated(self, t: float, lead_s: float, now: PathSample | None = None) -> PathSample:
         """The leg to steer by at ``t`` when corners are anticipated by ``lead_s`` (s).
 
         Within ``lead_s`` of a corner this is the *next* leg, with the reference point
         projected onto the next leg's line (so y_e is the offset from the next path and x_e
         the along-track offset from the actual reference point, measured along the next
         course); the boat then turns before the corner instead of after it. Otherwise (and
-        for ``lead_s <= 0``) it is :meth:`sample`. Tracking errors are always reported
-        against :meth:`sample`.
+        for ``lead_s <= 0``) it is :meth:`sample`, returned as the object ``now`` when that
+        is given (``sample(t)`` already computed by the caller). Tracking errors are always
+        reported against :meth:`sample`.
         """
-        t_left = self.time_to_corner(t)
-        if not (lead_s > 0.0 and t_left < lead_s):
-            return self.sample(t)
-        now = self.sample(t)
+        if now is None:
+            now = self.sample(t)
+        if not (lead_s > 0.0 and self.time_to_corner(t) < lead_s):
+            return now
         i = now.leg + 1
         leg = self.legs[i]
         xc, yc = self._xy0[i]
