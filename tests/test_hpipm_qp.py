@@ -32,7 +32,7 @@ def points():
     rec = []
     qp = solver._qps[False]
     step = qp.step
-    qp.step = lambda w, p: rec.append((w.copy(), p.copy())) or step(w, p)
+    qp.step = lambda w, p, lam=None: rec.append((w.copy(), p.copy())) or step(w, p, lam)
     simulate(setup)
     pts = [rec[0], rec[len(rec) // 2], rec[-1]]
     w, p = rec[0]
@@ -119,3 +119,80 @@ def test_infeasible_qp_fails_cleanly(points):
     res = RtiSolver(tr, fallback="none").solve(bad, w)
     assert res.status == "qpfail" and not res.success
     assert RtiSolver(tr, fallback="none").solve(bad, w, soft=True).success
+
+
+def test_exact_hessian_blocks_are_the_lagrangian_hessian(points):
+    """At IPOPT's solution with IPOPT's multipliers, the exact-Hessian stage blocks (before
+    clipping) are the blocks of CasADi's Hessian of ``f + lam_g' g`` (plus ``eps I``), and one
+    step stays at the solution."""
+    import casadi as ca
+
+    tr, pts, _, _ = points
+    w0, p = pts[1]
+    ref = IpoptSolver(tr).solve(p, w0)
+    assert ref.success
+    qp = HpipmQp(tr, tr.ubw, exact_hessian=True, **{**TIGHT, "mode": "speed_abs"})
+    ok, w_new = qp.step(ref.w, p, ref.lam_g)
+    assert ok and np.max(np.abs(w_new[tr.idx_u[0]] - ref.w[tr.idx_u[0]])) < 1e-6
+    assert qp.clipped > 0  # the Lagrangian Hessian is indefinite here: clipping is needed
+    qp.data.inputs[0][:], qp.data.inputs[1][:], qp.data.inputs[2][:] = ref.w, p, ref.lam_g
+    qp.data()  # the blocks as computed, before clipping
+    lam = ca.SX.sym("lam", tr.n_g)
+    lag = tr.objective + ca.dot(lam, tr.g)
+    hess = ca.Function("h", [tr.w, tr.p, lam], [ca.hessian(lag, tr.w)[0]])
+    h = np.asarray(hess(ref.w, p, ref.lam_g))
+    lay, buf, eps = qp._lay, qp.data.outputs[0], 1e-6
+    for k in (1, tr.horizon // 2, tr.horizon - 1):
+        xk, uk = tr.idx_x[k], tr.idx_u[k]
+        nu, nx = len(uk), len(xk)
+        r_blk = buf[lay["off"]["R"][k] : lay["off"]["R"][k] + nu * nu].reshape(nu, nu, order="F")
+        s_blk = buf[lay["off"]["S"][k] : lay["off"]["S"][k] + nu * nx].reshape(nu, nx, order="F")
+        q_blk = buf[lay["off"]["Q"][k] : lay["off"]["Q"][k] + nx * nx].reshape(nx, nx, order="F")
+        scale = np.max(np.abs(h[np.ix_(xk, xk)]))
+        assert np.allclose(r_blk, h[np.ix_(uk, uk)] + eps * np.eye(nu), atol=1e-9 * scale)
+        assert np.allclose(s_blk, h[np.ix_(uk, xk)], atol=1e-9 * scale)
+        assert np.allclose(q_blk, h[np.ix_(xk, xk)] + eps * np.eye(nx), atol=1e-9 * scale)
+
+
+def test_stage_blocks_clip_eigenvalues():
+    """Eigenvalue clipping (analytic): an indefinite block becomes V max(lambda, m) V'; a
+    positive-definite block is left bitwise unchanged; the padded stages 0 and N too."""
+    from sailnmpc.control.nmpc.convexify import StageBlocks
+
+    rng = np.random.default_rng(3)
+    n_u, n_x = [2, 2, 0], [0, 3, 3]
+    sizes = {"R": [a * a for a in n_u], "S": [a * b for a, b in zip(n_u, n_x, strict=True)]}
+    sizes["Q"] = [b * b for b in n_x]
+    offsets, pos = {k: [0, 0, 0] for k in sizes}, 0
+    for k in range(3):
+        for name in ("R", "S", "Q"):
+            offsets[name][k] = pos
+            pos += sizes[name][k]
+    v, _ = np.linalg.qr(rng.normal(size=(5, 5)))
+    lam = np.array([-2.0, 0.5, 1.0, 3.0, -1e-3])
+    h1 = v @ np.diag(lam) @ v.T  # stage 1: indefinite [R S; S' Q]
+    h0 = np.array([[2.0, 0.3], [0.3, 1.0]])  # stage 0: R only, PD
+    h2 = np.diag([1.0, -4.0, 2.0])  # stage 2: Q only, indefinite
+    buf = np.zeros(pos)
+    for k, h in ((0, h0), (1, h1), (2, h2)):
+        nu, nx = n_u[k], n_x[k]
+        buf[offsets["R"][k] : offsets["R"][k] + nu * nu] = h[:nu, :nu].ravel(order="F")
+        buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
+        buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
+    before = buf.copy()
+    blocks = StageBlocks(offsets, n_u, n_x, margin=0.1)
+    assert blocks.clip(buf) == 2
+    r0 = slice(offsets["R"][0], offsets["R"][0] + 4)
+    assert np.array_equal(buf[r0], before[r0])
+    want1 = v @ np.diag(np.maximum(lam, 0.1)) @ v.T
+    got1 = np.zeros((5, 5))
+    got1[:2, :2] = buf[offsets["R"][1] : offsets["R"][1] + 4].reshape(2, 2, order="F")
+    got1[:2, 2:] = buf[offsets["S"][1] : offsets["S"][1] + 6].reshape(2, 3, order="F")
+    got1[2:, :2] = got1[:2, 2:].T
+    got1[2:, 2:] = buf[offsets["Q"][1] : offsets["Q"][1] + 9].reshape(3, 3, order="F")
+    assert np.allclose(got1, want1, atol=1e-12)
+    q2 = buf[offsets["Q"][2] : offsets["Q"][2] + 9].reshape(3, 3, order="F")
+    assert np.allclose(q2, np.diag([1.0, 0.1, 2.0]), atol=1e-12)
+    again = buf.copy()
+    blocks.clip(again)  # now convex: a second clip changes nothing beyond rounding
+    assert np.allclose(again, buf, atol=1e-12)

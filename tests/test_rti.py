@@ -49,7 +49,7 @@ def runs():
         if name == "rti":
             _nmpc(setup).solver = RtiSolver(tr)
         elif name == "rti-conic":
-            _nmpc(setup).solver = RtiSolver(tr, qp_solver="conic-hpipm")
+            _nmpc(setup).solver = RtiSolver(tr, qp_solver="conic-hpipm", hessian="gauss-newton")
         out[name] = (scen, setup, simulate(setup))
     return out
 
@@ -125,17 +125,21 @@ def test_applied_inputs_respect_table1(runs):
 
 
 @pytest.mark.parametrize(
-    ("qp_solver", "tol"), [("qrqp", 1e-5), ("hpipm", 5e-2), ("conic-hpipm", 5e-3)]
+    ("qp_solver", "tol"),
+    [("qrqp", 1e-5), ("hpipm", 5e-2), ("hpipm-exact", 1e-1), ("conic-hpipm", 5e-3)],
 )
 def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
     """One RTI step from the converged IPOPT solution stays there (the proximal term
     vanishes at a KKT point). HPIPM's ``speed_abs`` mode only tests the complementarity:
     ~1e-3 accuracy, and the last rudder rates (tiny weight, ~1e-8 of the cost) of the
-    direct driver's QP ~2e-2 rad/s; the applied input agrees to 1e-6."""
+    direct driver's QP ~2e-2 rad/s (~8e-2 with the exact Hessian, whose multipliers come from
+    IPOPT); the applied input agrees to 1e-6."""
     tr, p, w0 = first_sample
     ref = IpoptSolver(tr).solve(p, w0)
     assert ref.success
-    rti = RtiSolver(tr, qp_solver=qp_solver, fallback="none")
+    hessian = "exact" if qp_solver.endswith("-exact") else "gauss-newton"
+    qp_solver = qp_solver.removesuffix("-exact")
+    rti = RtiSolver(tr, qp_solver=qp_solver, fallback="none", hessian=hessian)
     res = rti.solve(p, ref.w, lam_g0=ref.lam_g)
     assert res.status == "ok" and res.iterations == 1
     assert np.max(np.abs(res.w - ref.w)) < tol
@@ -168,7 +172,7 @@ class _BrokenQp:
     def __init__(self, qp) -> None:
         self.ubw, self.stats = qp.ubw, {}
 
-    def step(self, w, p):
+    def step(self, w, p, lam_g=None):
         return False, np.full_like(w, np.nan)
 
 

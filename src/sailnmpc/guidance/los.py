@@ -32,7 +32,9 @@ class GuidanceParams:
     no_go_half_rad : no-go half-angle psi_zone / 2 (rad), spec [A2].
     beta_max_rad : clamp of the drift angle beta (rad), spec [A16].
     beta_u_min_mps : beta is set to 0 below this surge speed (m/s), spec [A16].
-    denom_eps_m2 : singularity guard eps_D of the Lyapunov law (m^2), spec [A14].
+    denom_eps_m2 : singularity guard eps_D of the Lyapunov law (m^2), spec [A14]: within it
+        of the singular curve ``Delta x_e = y_e^2`` (which lies in x_e >= 0, where the law
+        asks for up to U_max) the law is replaced by ``U_A - k1 x_e``.
     zigzag_cos_min : lower guard of cos(psi_d - psi_A + beta) in the zigzag law, spec 5.3.
     zigzag_speed_floor : the zigzag speed law never asks for less than this fraction of U_max
         (a deviation: slowed to steerage speed close-hauled, the boat stalls and its next tack
@@ -41,6 +43,12 @@ class GuidanceParams:
     corner_tack_s : when another leg follows, the zigzag also tacks towards the path once coming
         back would take the time left on the leg, ``|y_e| / |dy_e/dt| + corner_tack_s`` (s);
         0 disables it (the paper).
+    corner_plan_s : within this time of a corner (s) the zigzag plans its last boards so that
+        the boat arrives on the tack that leads into the next leg, tacking early where that
+        beats arriving on the other tack (see :mod:`sailnmpc.guidance.corner`); 0 = off.
+    tack_duration_s : the arrival planner's model of a tack: the cross-track rate reverses
+        linearly over this time (s), so the boat first drifts on by ``v * T / 4`` and is back
+        where it tacked after ``T`` (paper-comb leg 2: 3.9-4.8 m and 14.9-16.4 s).
     corner_lead_s : the guidance steers by the next leg this long before each corner (s), with
         the next leg's reference point extrapolated back from the corner (a deviation: the
         boat turns before the corner rather than after it); 0 = the paper.
@@ -77,6 +85,8 @@ class GuidanceParams:
     min_tack_interval_s: float = 10.0
     tack_lead_s: float = 3.0
     corner_tack_s: float = 0.0
+    corner_plan_s: float = 0.0
+    tack_duration_s: float = 15.0
     corner_lead_s: float = 0.0
     los_lead_s: float = 0.0
     tack_complete_tol_rad: float = math.radians(20.0)

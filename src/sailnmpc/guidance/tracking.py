@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sailnmpc.control.base import Reference, WindSample
-from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading
+from sailnmpc.guidance.corner import CornerGoal
+from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading, side
 from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
 from sailnmpc.guidance.zigzag import (
     ZigzagStateMachine,
@@ -137,6 +138,22 @@ class TrajectoryGuidance:
         self._t_prev = t
         return math.atan2(self._wind_s, self._wind_c)
 
+    def _corner_goal(self, leg: int, psi_a: float, psi_tw: float) -> CornerGoal | None:
+        """What the next leg wants (None if it is upwind too, or if none follows): the tack
+        it starts from, and an arrival ``0.7 corner_lead_s U_next`` m across the old path on
+        the side away from the next leg (a close-hauled boat covers about that across the old
+        path while it turns during the lead time)."""
+        legs = self.trajectory.legs
+        if leg + 1 >= len(legs):
+            return None
+        nxt = legs[leg + 1]
+        if zigzag_active_for(nxt.course_rad, psi_tw, self.params):
+            return None
+        away = -side(math.sin(nxt.course_rad - psi_a))
+        target = away * 0.7 * self.params.corner_lead_s * nxt.speed_mps
+        tack = side(wrap_angle(nxt.course_rad - psi_tw))
+        return CornerGoal(tack, target, nxt.speed_mps, legs[leg].speed_mps)
+
     def _time_to_corner(self, t: float) -> float:
         """Time (s) until the guidance switches to the next leg (``corner_lead_s`` early)."""
         t_left = self.trajectory.time_to_corner(t) - self.params.corner_lead_s
@@ -177,7 +194,11 @@ class TrajectoryGuidance:
         y_dot = u * math.sin(psi) + v * cphi * math.cos(psi)
         y_e_rate = -s * x_dot + c * y_dot
         if zz.active:
-            sigma = zz.update(t, psi, psi_tw, y_e, y_e_rate, self._time_to_corner(t))
+            t_left = self._time_to_corner(t)
+            goal = None
+            if t_left <= p.corner_plan_s:
+                goal = self._corner_goal(path.leg, psi_a, psi_tw)
+            sigma = zz.update(t, psi, psi_tw, y_e, y_e_rate, t_left, goal)
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)
             speed = zigzag_speed(u_a, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 
+from sailnmpc.guidance.corner import CornerGoal, plan_corridor
 from sailnmpc.guidance.los import GuidanceParams, side
 from sailnmpc.model.dynamics import wrap_angle
 
@@ -100,6 +101,10 @@ class ZigzagStateMachine:
         self.last_switch_t = -math.inf
         self.tack_times_s: list[float] = []
         self.entry_times_s: list[float] = []
+        self.lateral_speed_mps = math.nan  # low-passed |dy_e/dt| on complete tacks
+        self._t_last = math.nan
+        self._t_plan = -math.inf  # next arrival-planning evaluation
+        self.corridor_m = self.params.corridor_m  # half-width in use (planner: narrower)
 
     @property
     def n_tacks(self) -> int:
@@ -136,6 +141,7 @@ class ZigzagStateMachine:
         y_e_m: float,
         y_e_rate_mps: float = 0.0,
         time_to_corner_s: float = math.inf,
+        goal: CornerGoal | None = None,
     ) -> int:
         """Advance the tack logic by one sample and return sigma.
 
@@ -154,6 +160,12 @@ class ZigzagStateMachine:
             coming back would take at least the time left, ``|y_e| / |dy_e/dt| +
             corner_tack_s``, so that it reaches the corner near the path (a deviation from the
             paper: otherwise the next leg starts up to d off its reference point).
+        goal : what the next leg wants (:class:`~sailnmpc.guidance.corner.CornerGoal`). With
+            ``corner_plan_s > 0`` and ``time_to_corner_s <= corner_plan_s`` the arrival
+            planner (:func:`~sailnmpc.guidance.corner.plan_corridor`, re-planned at 1 Hz)
+            replaces the corner tack above: it narrows the corridor of the boards left
+            (``self.corridor_m``) so that the boat reaches the corner on ``goal.side`` near
+            ``goal.target_y_m``.
         """
         p = self.params
         sigma = self.sigma
@@ -162,12 +174,34 @@ class ZigzagStateMachine:
             target = sigma * (p.no_go_half_rad + p.overshoot_rad)
             if side(rel) == sigma and abs(wrap_angle(rel - target)) <= p.tack_complete_tol_rad:
                 self.tack_complete = True
-        d = p.corridor_m
+        dt = t - self._t_last if t > self._t_last else 0.0
+        self._t_last = t
+        if self.tack_complete:
+            speed = abs(y_e_rate_mps)
+            if math.isnan(self.lateral_speed_mps):
+                self.lateral_speed_mps = speed
+            else:
+                self.lateral_speed_mps += min(dt / 10.0, 1.0) * (speed - self.lateral_speed_mps)
+        planning = (
+            goal is not None
+            and goal.side != 0
+            and p.corner_plan_s > 0.0
+            and time_to_corner_s <= p.corner_plan_s
+        )
+        if not planning:
+            self.corridor_m = p.corridor_m
+        elif self.tack_complete and t >= self._t_plan:  # re-plan the boards left, at 1 Hz
+            self._t_plan = t + 1.0 - 1e-9
+            since = t - self.last_switch_t
+            v = max(self.lateral_speed_mps, 0.1)
+            self.corridor_m = plan_corridor(y_e_m, sigma, v, time_to_corner_s, since, goal, p)
+        d = self.corridor_m
         y_pred = y_e_m + p.tack_lead_s * y_e_rate_mps
         beyond = y_pred >= d if sigma > 0 else y_pred <= -d
-        if not beyond and p.corner_tack_s > 0.0:
+        free = self.tack_complete and t - self.last_switch_t >= p.min_tack_interval_s
+        if not beyond and p.corner_tack_s > 0.0 and not planning:
             beyond = self._corner_tack(y_e_m, y_e_rate_mps, time_to_corner_s)
-        if beyond and self.tack_complete and t - self.last_switch_t >= p.min_tack_interval_s:
+        if beyond and free:
             self.sigma = -sigma
             self.tack_complete = False
             self.last_switch_t = t

@@ -34,6 +34,7 @@ def nmpc_controller(
             R=tuple(section.R) if section.R is not None else p,
             integrator=section.integrator,
             solver=section.solver,
+            rti_iterations=section.rti_iterations,
             nogo_resume=section.nogo_resume,
         )
         nmpc = NmpcController(boat, lim, settings)

@@ -43,7 +43,10 @@ def trajectory_guidance(
             tack_lead_s=g.tack_lead_s,
             corner_tack_s=g.corner_tack_s,
             corner_lead_s=g.corner_lead_s,
+            corner_plan_s=g.corner_plan_s,
+            tack_duration_s=g.tack_duration_s,
             los_lead_s=g.los_lead_s,
+            denom_eps_m2=g.denom_eps_m2,
             zigzag_speed_floor=g.zigzag_speed_floor,
         )
         legs = [

@@ -142,7 +142,8 @@ class NmpcSection(_Strict):
     """NMPC settings; omitted weights take the paper's Table 4 values."""
 
     kind: Literal["nmpc"]
-    solver: Literal["ipopt", "rti"] = "rti"
+    solver: Literal["ipopt", "rti", "rti-gn"] = "rti"
+    rti_iterations: Annotated[int, Field(ge=1, le=20)] = 1  # SQP iterations per sample
     horizon: Annotated[int, Field(ge=1, le=500)] = 30
     integrator: Literal["euler", "rk4"] = "euler"
     P: Diag8 | None = None
@@ -217,8 +218,11 @@ class GuidanceSection(_Strict):
     tack_lead_s: NonNegFloat = 3.0  # anticipate the tack (a deviation); 0 = paper's rule
     corner_tack_s: NonNegFloat = 0.0  # final tack towards the path before a corner; 0 = paper
     corner_lead_s: NonNegFloat = 0.0  # steer by the next leg this long before a corner; 0 = paper
+    corner_plan_s: NonNegFloat = 0.0  # plan the arrival tack this long before a corner; 0 = off
+    tack_duration_s: PositiveFloat = 15.0  # the planner's tack: cross-track rate reversal time
     zigzag_speed_floor: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # x U_max; 0 = paper
     los_lead_s: NonNegFloat = 0.0  # LOS on y_e predicted this far ahead (s); 0 = paper
+    denom_eps_m2: PositiveFloat = 1e-3  # guard of the singular curve of the speed law ([A14])
     polar_margin: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # U_max = margin * polar ([A15])
 
 

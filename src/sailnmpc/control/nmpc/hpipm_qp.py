@@ -40,6 +40,7 @@ import casadi as ca
 import numpy as np
 
 from sailnmpc.codegen import BufferedFunction, compiled
+from sailnmpc.control.nmpc.convexify import StageBlocks
 from sailnmpc.control.nmpc.transcription import N_SOFT, Transcription
 from sailnmpc.model.dynamics import N_CTRL_STATE
 
@@ -140,6 +141,11 @@ class HpipmQp:
         Start each IPM from the previous solution of this QP (HPIPM ``warm_start = 2``: its
         primal steps, multipliers and constraint slacks, the latter two floored at 0.1);
         after a failed QP, and the first time, cold (``mu0``).
+    exact_hessian : bool
+        Add the constraint curvature ``sum_i lam_i d2 g_i`` to the Gauss-Newton stage blocks
+        (the exact Hessian of the Lagrangian, multipliers passed to :meth:`step`), clipped
+        stage by stage to positive definite (:class:`~.convexify.StageBlocks`, margin
+        ``eps``). Sets ``comp_dual_sol_eq`` so that the dynamics multipliers are computed.
     **options
         Further IPM options (:data:`ARG_SETTERS`), e.g. ``comp_dual_sol_eq=1`` for the
         dynamics multipliers (zero otherwise in the ``speed_abs`` mode).
@@ -161,12 +167,22 @@ class HpipmQp:
         tol_comp: float = 5e-6,
         iter_max: int = 40,
         warm_start: bool = True,
+        exact_hessian: bool = False,
         **options: float,
     ) -> None:
         self.ubw = np.asarray(ubw, dtype=float).copy()
-        fun, lay = _qp_data(tr, self.ubw, eps)
+        fun, lay = _qp_data(tr, self.ubw, eps, exact_hessian)
         self.data = BufferedFunction(compiled(fun) if codegen else fun)
         self._lay, self._keep, n = lay, [], tr.horizon
+        self.exact_hessian = bool(exact_hessian)
+        self.clipped = 0  # stages whose block the last step clipped
+        self._blocks = (
+            StageBlocks(lay["off"], lay["dims"][1], lay["dims"][0], margin=max(eps, 1e-9))
+            if exact_hessian
+            else None
+        )
+        if exact_hessian:
+            options = {"comp_dual_sol_eq": 1, **options}
         lib = self._lib = load_hpipm()
         dims = [np.asarray(lay["dims"][k], dtype=np.intc) for k in range(6)]
         self._keep += dims
@@ -221,12 +237,20 @@ class HpipmQp:
         self._keep.append(arr)
         return arr
 
-    def step(self, w: np.ndarray, p: np.ndarray) -> tuple[bool, np.ndarray]:
-        """One Gauss-Newton SQP step from ``w``; returns (QP success, new iterate)."""
+    def step(
+        self, w: np.ndarray, p: np.ndarray, lam_g: np.ndarray | None = None
+    ) -> tuple[bool, np.ndarray]:
+        """One SQP step from ``w``; returns (QP success, new iterate). ``lam_g``: multipliers
+        of the NLP rows (CasADi signs) for the exact Hessian (None: zero, i.e. Gauss-Newton);
+        ignored unless ``exact_hessian``."""
         d, lay, sol = self.data, self._lay, self.sol
         d.inputs[0][:] = w
         d.inputs[1][:] = p
+        if self._blocks is not None:
+            d.inputs[2][:] = 0.0 if lam_g is None else lam_g
         d()
+        if self._blocks is not None:
+            self.clipped = self._blocks.clip(d.outputs[0])
         self._set_all(*self._set_args)
         self._ipm(*self._solve_args[self._warm])
         self._get_all(*self._get_args)
@@ -258,8 +282,10 @@ class HpipmQp:
         return lam
 
 
-def _qp_data(tr: Transcription, ubw: np.ndarray, eps: float) -> tuple[ca.Function, dict]:
-    """The Function ``(w, p) -> (blocks, w_lin)`` and the layout of :class:`HpipmQp`.
+def _qp_data(
+    tr: Transcription, ubw: np.ndarray, eps: float, exact: bool = False
+) -> tuple[ca.Function, dict]:
+    """The Function ``(w, p[, lam_g]) -> (blocks, w_lin)`` and the layout of :class:`HpipmQp`.
 
     ``blocks`` holds every stage block of :data:`QP_FIELDS` that depends on ``(w, p)``
     (column-major), then ``A_0``; ``w_lin`` is ``w`` with ``X_0 = x0``. The layout holds the
@@ -271,8 +297,11 @@ def _qp_data(tr: Transcription, ubw: np.ndarray, eps: float) -> tuple[ca.Functio
     wb, pb = ca.SX.sym("w", tr.n_w), ca.SX.sym("p", tr.p.numel())
     w_lin = ca.SX(wb)
     w_lin[tr.idx_x[0].tolist()] = pb[:nx]
+    lb = ca.SX.sym("lam_g", tr.n_g)  # multipliers of the exact Hessian (unused otherwise)
     jac = [tr.residual, ca.jacobian(tr.residual, tr.w), tr.g, ca.jacobian(tr.g, tr.w)]
-    r, jr, gv, jg = ca.Function("lin", [tr.w, tr.p], jac)(w_lin, pb)
+    lam = ca.SX.sym("lam", tr.n_g)
+    jac.append(ca.hessian(ca.dot(lam, tr.g), tr.w)[0] if exact else ca.SX(tr.n_w, tr.n_w))
+    r, jr, gv, jg, hc = ca.Function("lin", [tr.w, tr.p, lam], jac)(w_lin, pb, lb)
     stage = np.full(tr.n_w, -1)  # every residual row must touch one stage's [X_k, U_k]
     for k in range(n + 1):
         stage[tr.idx_x[k]] = k
@@ -280,6 +309,9 @@ def _qp_data(tr: Transcription, ubw: np.ndarray, eps: float) -> tuple[ca.Functio
     rows, cols = (np.asarray(v) for v in jr.sparsity().get_triplet())
     if any(len(set(stage[cols[rows == i]])) > 1 for i in set(rows.tolist())):
         raise ValueError("HpipmQp: the residual couples stages (no stage-wise Hessian)")
+    rows, cols = (np.asarray(v) for v in hc.sparsity().get_triplet())
+    if len(rows) and (np.any(stage[rows] != stage[cols]) or np.any(stage[rows] < 0)):
+        raise ValueError("HpipmQp: the constraint curvature couples stages or slacks")
     lay: dict = {"dims": [[] for _ in range(6)], "off": {}, "src": {}, "sol_off": {}}
     parts, const, ints = [], [np.zeros(8)], [np.zeros(1, dtype=np.intc)]
     maps: dict = {k: [] for k in ("dst_step", "src_step", "dst_s", "src_sa", "src_sb")}
@@ -316,9 +348,11 @@ def _qp_data(tr: Transcription, ubw: np.ndarray, eps: float) -> tuple[ca.Functio
             if k == 0:
                 a0 = jg[gap, tr.idx_x[0].tolist()]
         ju, jx = jr[:, uk], jr[:, xk]
-        put("Q", k, 2 * ca.mtimes(jx.T, jx) + eps * ca.SX.eye(len(xk)))
-        put("S", k, 2 * ca.mtimes(ju.T, jx))
-        put("R", k, 2 * ca.mtimes(ju.T, ju) + eps * ca.SX.eye(len(uk)))
+        nu_k, jk = len(uk), jr[:, uk + xk]  # stage block [R S; S' Q] of [dU_k, dX_k]
+        hk = 2 * ca.mtimes(jk.T, jk) + hc[uk + xk, uk + xk] + eps * ca.SX.eye(nu_k + len(xk))
+        put("Q", k, hk[nu_k:, nu_k:])
+        put("S", k, hk[:nu_k, nu_k:])
+        put("R", k, hk[:nu_k, :nu_k])
         put("q", k, 2 * ca.mtimes(jx.T, r))
         put("r", k, 2 * ca.mtimes(ju.T, r))
         ib = [xk[i] for i in bx]
@@ -381,7 +415,9 @@ def _qp_data(tr: Transcription, ubw: np.ndarray, eps: float) -> tuple[ca.Functio
     lay["a0"] = sizes["blocks"]
     parts.append(ca.vec(ca.densify(a0)))  # read back row-major: A_0'
     blocks = ca.vertcat(*parts)
-    fun = ca.Function("nmpc_hpipm_qp", [wb, pb], [blocks, w_lin], ["w", "p"], ["blocks", "w_lin"])
+    ins, names = ([wb, pb, lb], ["w", "p", "lam_g"]) if exact else ([wb, pb], ["w", "p"])
+    name = "nmpc_hpipm_qp_exact" if exact else "nmpc_hpipm_qp"
+    fun = ca.Function(name, ins, [blocks, w_lin], names, ["blocks", "w_lin"])
     lay.update({k: np.array(v, dtype=int) for k, v in maps.items()})
     lay.update(const=np.concatenate(const), ints=np.concatenate(ints), sol_size=sizes["sol"])
     return fun, lay

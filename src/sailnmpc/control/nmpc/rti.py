@@ -88,6 +88,9 @@ class RtiSolver:
         first sample, or after a failed sample) or when the reference jumps (``ref_jump_*``).
     step_tol : float
         Cold-start iterations stop once ``|dw|_inf`` is below this (SI units, rad).
+    warm_step_tol : float
+        A warm-started sample stops before ``max_iter`` once a step ``|dw|_inf`` is below
+        this (SI units, rad); 0 always makes ``max_iter`` iterations.
     defect_tol : float
         A warm-started sample takes one more iteration while the largest dynamics gap
         ``|F(X_k, U_k) - X_{k+1}|_inf`` after the step exceeds this (mixed SI units).
@@ -105,6 +108,16 @@ class RtiSolver:
         ``"none"``: never IPOPT; ``"qpfail"`` and the controller's shifted-plan fallback.
     codegen : bool
         Compile the QP-data Function to C (cached on disk by :func:`sailnmpc.codegen.compiled`).
+    hessian : str
+        ``"exact"`` (default): ``2 J_r' J_r`` plus the constraint
+        curvature ``sum_i lam_i d2 g_i`` at the multipliers of the warm start (then of the
+        last QP), eigenvalue-clipped to positive definite stage by stage
+        (:class:`~.convexify.StageBlocks`); needs ``qp_solver = "hpipm"``.
+        ``"gauss-newton"``: ``2 J_r' J_r`` only. Gauss-Newton ignores
+        the curvature of the sail force in the sail angle: where the optimum is the thrust
+        maximum (close-hauled, speed below its reference, paper-comb leg 2) its iterates
+        cycle (15 iterations leave dynamics gaps of 0.01-0.03 m/s) and the sail trim lags
+        the optimum, while exact-Hessian SQP converges to IPOPT's solution in 6-7.
     qp_options : dict or None
         For ``"hpipm"`` keyword arguments of :class:`~.hpipm_qp.HpipmQp` (``mode``, ``mu0``,
         ``tol_comp``, ``iter_max``, further IPM options); otherwise extra options of the
@@ -124,6 +137,7 @@ class RtiSolver:
         max_iter: int = 1,
         cold_iter: int = 10,
         step_tol: float = 1e-6,
+        warm_step_tol: float = 0.0,
         defect_tol: float = 1e-2,
         defect_fail: float = 0.5,
         ref_jump_psi_rad: float = math.radians(20.0),
@@ -131,15 +145,22 @@ class RtiSolver:
         fallback: str = "ipopt",
         codegen: bool = True,
         qp_options: dict | None = None,
+        hessian: str = "exact",
     ) -> None:
         if fallback not in ("ipopt", "ipopt-always", "none"):
             raise ValueError("RtiSolver.fallback: expected 'ipopt', 'ipopt-always' or 'none'")
+        if hessian not in ("exact", "gauss-newton"):
+            raise ValueError("RtiSolver.hessian: expected 'exact' or 'gauss-newton'")
+        self.exact = hessian == "exact"
+        if self.exact and qp_solver != "hpipm":
+            raise ValueError("RtiSolver.hessian = 'exact' needs qp_solver = 'hpipm'")
         self.fallback = fallback
         self.tr = tr
         self.max_iter, self.cold_iter = int(max_iter), int(cold_iter)
+        self.warm_step_tol = float(warm_step_tol)
         self.step_tol, self.defect_tol, self.defect_fail = step_tol, defect_tol, defect_fail
         self.ref_jump_psi_rad, self.ref_jump_u_mps = ref_jump_psi_rad, ref_jump_u_mps
-        self._qp_args = (qp_solver, regularization, codegen, qp_options)
+        self._qp_args = (qp_solver, regularization, codegen, qp_options, self.exact)
         self._qps = {
             soft: _make_qp(tr, ub, *self._qp_args)
             for soft, ub in ((False, tr.ubw), (True, tr.ubw_soft))
@@ -197,6 +218,7 @@ class RtiSolver:
         input / first-state bound) and replaced by a full IPOPT solve; otherwise IPOPT's
         failure word, or ``"qpfail"`` when IPOPT is not used (see ``fallback``). Never raises
         on failure.
+        ``lam_g0`` gives the multipliers of the first exact-Hessian step (None: zero);
         ``lam_x0`` is unused (interior-point QP, no dual warm start).
         """
         t0 = time.perf_counter()
@@ -217,8 +239,9 @@ class RtiSolver:
         self.counters["samples"] += 1
 
         ok, iters, cost, defect = True, 0, math.nan, math.nan
+        lam = lam_g0 if self.exact else None  # first exact step: the shifted multipliers
         while iters < cap:
-            ok, w_new = qp.step(w, p)
+            ok, w_new = qp.step(w, p, lam) if self.exact else qp.step(w, p)
             self.last_qp_stats = qp.stats
             iters += 1
             if not ok:
@@ -227,10 +250,13 @@ class RtiSolver:
             step = float(np.max(np.abs(w_new - w)))
             w = w_new
             cost, defect = self._evaluate(w, p)
+            if self.exact:
+                lam = qp.multipliers(tr.n_g)
             if cold and step < self.step_tol:
                 break
-            if not cold and iters >= self.max_iter and defect <= self.defect_tol:
-                break
+            if not cold and defect <= self.defect_tol:
+                if iters >= self.max_iter or step < self.warm_step_tol:
+                    break
         self.counters["qp_solves"] += iters
         if ok and defect <= self.defect_fail and self._first_input_ok(w, qp.ubw):
             return RtiResult(
@@ -287,10 +313,11 @@ def _make_qp(
     eps: float,
     codegen: bool,
     qp_options: dict | None,
+    exact: bool = False,
 ) -> HpipmQp | ConicQp:
     """The QP of one bound set: ``step(w, p) -> (ok, w_new)``, ``multipliers(n_g)``,
     ``stats`` and ``ubw`` (see ``RtiSolver.qp_solver``)."""
     if qp_solver == "hpipm":
-        return HpipmQp(tr, ubw, eps, codegen, **(qp_options or {}))
+        return HpipmQp(tr, ubw, eps, codegen, exact_hessian=exact, **(qp_options or {}))
     plugin = "hpipm" if qp_solver == "conic-hpipm" else qp_solver
     return ConicQp(tr, ubw, plugin, eps, codegen, qp_options)

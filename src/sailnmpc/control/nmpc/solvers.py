@@ -2,9 +2,10 @@
 
 A back-end is built once (spec 4.4) and then called every sample with the parameter vector
 ``p`` and a warm start. Back-ends are registered by name in :func:`make_solver`; only
-``"ipopt"`` (CasADi ``nlpsol`` + IPOPT, as in the paper's MATLAB + CasADi setup) exists now.
-Other names (``"rti"`` with HPIPM, ``"fatrop"``) can be added to :data:`_REGISTRY` without
-touching the transcription, which already exposes the Gauss-Newton residual they need.
+``"ipopt"`` (CasADi ``nlpsol`` + IPOPT, as in the paper's MATLAB + CasADi setup, the
+reference), ``"rti"`` (real-time iteration with the exact Hessian of the Lagrangian, HPIPM;
+the default) and ``"rti-gn"`` (the same with the Gauss-Newton Hessian), see :mod:`~.rti`.
+Other names can be added to :data:`_REGISTRY` without touching the transcription.
 """
 
 from __future__ import annotations
@@ -209,12 +210,19 @@ def _make_ipopt(tr: Transcription) -> NmpcSolver:
 def _make_rti(tr: Transcription) -> NmpcSolver:
     from sailnmpc.control.nmpc.rti import RtiSolver  # rti imports this module
 
-    return RtiSolver(tr)
+    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="exact")
+
+
+def _make_rti_gn(tr: Transcription) -> NmpcSolver:
+    from sailnmpc.control.nmpc.rti import RtiSolver
+
+    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="gauss-newton")
 
 
 _REGISTRY: dict[str, Callable[[Transcription], NmpcSolver]] = {
     "ipopt": _make_ipopt,
     "rti": _make_rti,
+    "rti-gn": _make_rti_gn,
 }
 
 

@@ -104,6 +104,8 @@ class NmpcSettings:
         Iteration cap of iterative back-ends.
     tol : float
         Convergence tolerance of iterative back-ends.
+    rti_iterations : int
+        SQP iterations per warm-started sample of the real-time back-ends (1 = pure RTI).
     nogo_resume : str
         When the no-go constraint comes back after a tack: ``"outside"`` (default) once the
         heading has left the zone, ``"crossing"`` as soon as the bow crosses the wind (spec
@@ -124,6 +126,7 @@ class NmpcSettings:
     warm_start_multipliers: bool = False
     max_iter: int = 150
     tol: float = 1e-8
+    rti_iterations: int = 1
     nogo_resume: str = "outside"
 
     def __post_init__(self) -> None:
@@ -144,6 +147,8 @@ class NmpcSettings:
             raise ValueError("controller.slack_*: need slack_linear >= 0, slack_quadratic > 0")
         if not isinstance(self.roll_hard_from_stage, int) or self.roll_hard_from_stage < 1:
             raise ValueError("controller.roll_hard_from_stage: must be an integer >= 1")
+        if self.rti_iterations < 1:
+            raise ValueError("controller.rti_iterations: must be at least 1")
         if self.max_iter < 1 or not self.tol > 0:
             raise ValueError("controller.max_iter/tol: must be positive")
 
