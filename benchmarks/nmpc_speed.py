@@ -101,8 +101,8 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
     duration : float
         Simulated span (s).
     backend : str
-        ``ipopt``, ``rti`` (the default back-end), ``rti-N`` (N SQP iterations per sample),
-        ``rti-gn`` (Gauss-Newton Hessian), ``opti``, or a comparison point (``do-mpc``,
+        ``ipopt``, ``rti`` (the default back-end), ``rti-exact`` / ``rti-exact-N`` (exact
+        Hessian, 1 / N SQP iterations per sample), ``opti``, or a comparison point (``do-mpc``,
         ``acados``, ...).
     client : WorkerClient or LocalClient, optional
         The solver client of a comparison point (required for those).
@@ -123,10 +123,11 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
     ctrl = getattr(outer, "inner", outer)  # inside the offset-free speed wrapper, if any
     tr = ctrl.transcription
     replacement = None
-    if backend == "rti-gn":
-        ctrl.solver = RtiSolver(tr, hessian="gauss-newton")
-    elif backend.startswith("rti"):  # "rti" (exact Hessian, 1 SQP iteration) or "rti-N"
-        ctrl.solver = RtiSolver(tr, max_iter=int(backend.removeprefix("rti").lstrip("-") or 1))
+    if backend == "rti":
+        ctrl.solver = RtiSolver(tr)
+    elif backend.startswith("rti-exact"):  # exact Hessian: "rti-exact" (1 iteration), "-N"
+        iters = int(backend.removeprefix("rti-exact").lstrip("-") or 1)
+        ctrl.solver = RtiSolver(tr, hessian="exact", max_iter=iters)
     elif backend == "ipopt":
         ctrl.solver = IpoptSolver(tr, max_iter=tr.settings.max_iter, tol=tr.settings.tol)
     elif backend == "opti":
@@ -298,7 +299,7 @@ def main() -> None:
     t_start = time.perf_counter()
     for scenario, duration in cases_def:
         tr = transcription(scenario)
-        runs = [run(scenario, duration, b) for b in ("ipopt", "rti", "rti-3", "rti-gn")]
+        runs = [run(scenario, duration, b) for b in ("ipopt", "rti", "rti-exact", "rti-exact-3")]
         if scenario == "paper-constant-wind":
             runs.append(run(scenario, min(args.opti_s, duration), "opti"))
         points = [

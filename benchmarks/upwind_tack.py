@@ -43,7 +43,8 @@ def variants() -> list[tuple[str, dict, dict]]:
     spec = (
         {"P": PAPER_P, "R": PAPER_P, "nogo_resume": "crossing"},
         {"tack_lead_s": 0.0, "k4": 0.05, "polar_margin": 0.9, "corner_tack_s": 0.0}
-        | {"corner_lead_s": 0.0, "zigzag_speed_floor": 0.0, "los_lead_s": 0.0},
+        | {"corner_lead_s": 0.0, "zigzag_speed_floor": 0.0, "los_lead_s": 0.0}
+        | {"corner_plan_s": 0.0, "denom_eps_m2": 1e-3},
     )
     rows = [("spec as written (paper weights, [A13] literal)", *spec)]
     c, g = copy.deepcopy(spec)
@@ -66,7 +67,10 @@ def variants() -> list[tuple[str, dict, dict]]:
     label = f"+ zigzag speed floor {g['zigzag_speed_floor']:g} x U_max"
     rows.append((label, dict(c), dict(g)))
     g["los_lead_s"] = ship_g["los_lead_s"]
-    label = f"+ LOS on y_e predicted {g['los_lead_s']:g} s ahead (shipped)"
+    label = f"+ LOS on y_e predicted {g['los_lead_s']:g} s ahead"
+    rows.append((label, dict(c), dict(g)))
+    g["corner_plan_s"], g["denom_eps_m2"] = ship_g["corner_plan_s"], ship_g["denom_eps_m2"]
+    label = f"+ arrival planner {g['corner_plan_s']:g} s, speed-law guard (shipped)"
     rows.append((label, dict(c), dict(g)))
     return rows
 

@@ -203,3 +203,20 @@ def test_controller_fallback_without_ipopt():
     assert cmd1.status.startswith("fallback:")
     assert np.all(np.isfinite(cmd1.rates_radps))
     assert np.all(np.abs(cmd1.rates_radps) <= ctrl.transcription.rate_max + 1e-12)
+
+
+def test_solver_names_build_the_matching_back_end():
+    """``controller.solver`` and ``controller.rti_iterations`` reach the back-end; a bad
+    iteration count is a one-line scenario error naming the field."""
+    from sailnmpc.scenarios.schema import ScenarioError
+    from tests.paper_helpers import edited
+
+    for name, exact in (("rti", False), ("rti-exact", True)):
+        scen = edited("paper-constant-wind", controller={"solver": name, "rti_iterations": 3})
+        solver = _nmpc(build_setup(scen)).solver
+        assert isinstance(solver, RtiSolver)
+        assert bool(solver.exact) == exact and solver.max_iter == 3
+    with pytest.raises(ScenarioError, match="rti_iterations"):
+        edited("paper-constant-wind", controller={"rti_iterations": 0})
+    with pytest.raises(ValueError, match="hessian"):
+        RtiSolver(_nmpc(build_setup(edited("paper-constant-wind"))).transcription, hessian="bfgs")

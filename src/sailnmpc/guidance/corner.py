@@ -4,7 +4,7 @@ The zigzag tacks at the corridor edges (spec 5.3), so the tack the boat is on wh
 ends is a matter of phase. A boat that reaches the corner on the tack that does not lead into
 the next leg (e.g. starboard when the next leg runs west with the wind from the north) must
 tack at the corner, slowly, while the next reference point already runs away at the next
-leg's speed: on paper-comb this cost 4-7 m of leg-3 distance error where a boat arriving on
+leg's speed: on paper-comb this cost 3-8 m of leg-3 distance error where a boat arriving on
 the other tack, just upwind of the corner, keeps it near 2 m.
 
 :func:`plan_corridor` rolls a one-dimensional model of the cross-track error forward to

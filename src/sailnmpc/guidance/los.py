@@ -48,7 +48,7 @@ class GuidanceParams:
         beats arriving on the other tack (see :mod:`sailnmpc.guidance.corner`); 0 = off.
     tack_duration_s : the arrival planner's model of a tack: the cross-track rate reverses
         linearly over this time (s), so the boat first drifts on by ``v * T / 4`` and is back
-        where it tacked after ``T`` (paper-comb leg 2: 3.9-4.8 m and 14.9-16.4 s).
+        where it tacked after ``T``.
     corner_lead_s : the guidance steers by the next leg this long before each corner (s), with
         the next leg's reference point extrapolated back from the corner (a deviation: the
         boat turns before the corner rather than after it); 0 = the paper.

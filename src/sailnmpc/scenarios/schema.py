@@ -142,7 +142,7 @@ class NmpcSection(_Strict):
     """NMPC settings; omitted weights take the paper's Table 4 values."""
 
     kind: Literal["nmpc"]
-    solver: Literal["ipopt", "rti", "rti-gn"] = "rti"
+    solver: Literal["ipopt", "rti", "rti-exact"] = "rti"
     rti_iterations: Annotated[int, Field(ge=1, le=20)] = 1  # SQP iterations per sample
     horizon: Annotated[int, Field(ge=1, le=500)] = 30
     integrator: Literal["euler", "rk4"] = "euler"

@@ -109,11 +109,10 @@ class RtiSolver:
     codegen : bool
         Compile the QP-data Function to C (cached on disk by :func:`sailnmpc.codegen.compiled`).
     hessian : str
-        ``"exact"`` (default): ``2 J_r' J_r`` plus the constraint
+        ``"gauss-newton"`` (default): ``2 J_r' J_r`` only. ``"exact"``: plus the constraint
         curvature ``sum_i lam_i d2 g_i`` at the multipliers of the warm start (then of the
         last QP), eigenvalue-clipped to positive definite stage by stage
-        (:class:`~.convexify.StageBlocks`); needs ``qp_solver = "hpipm"``.
-        ``"gauss-newton"``: ``2 J_r' J_r`` only. Gauss-Newton ignores
+        (:class:`~.convexify.StageBlocks`); needs ``qp_solver = "hpipm"``. Gauss-Newton ignores
         the curvature of the sail force in the sail angle: where the optimum is the thrust
         maximum (close-hauled, speed below its reference, paper-comb leg 2) its iterates
         cycle (15 iterations leave dynamics gaps of 0.01-0.03 m/s) and the sail trim lags
@@ -145,7 +144,7 @@ class RtiSolver:
         fallback: str = "ipopt",
         codegen: bool = True,
         qp_options: dict | None = None,
-        hessian: str = "exact",
+        hessian: str = "gauss-newton",
     ) -> None:
         if fallback not in ("ipopt", "ipopt-always", "none"):
             raise ValueError("RtiSolver.fallback: expected 'ipopt', 'ipopt-always' or 'none'")

@@ -3,8 +3,9 @@
 A back-end is built once (spec 4.4) and then called every sample with the parameter vector
 ``p`` and a warm start. Back-ends are registered by name in :func:`make_solver`; only
 ``"ipopt"`` (CasADi ``nlpsol`` + IPOPT, as in the paper's MATLAB + CasADi setup, the
-reference), ``"rti"`` (real-time iteration with the exact Hessian of the Lagrangian, HPIPM;
-the default) and ``"rti-gn"`` (the same with the Gauss-Newton Hessian), see :mod:`~.rti`.
+reference), ``"rti"`` (real-time iteration with the Gauss-Newton Hessian, HPIPM; the
+default) and ``"rti-exact"`` (the same with the exact Hessian of the Lagrangian), see
+:mod:`~.rti`.
 Other names can be added to :data:`_REGISTRY` without touching the transcription.
 """
 
@@ -210,19 +211,19 @@ def _make_ipopt(tr: Transcription) -> NmpcSolver:
 def _make_rti(tr: Transcription) -> NmpcSolver:
     from sailnmpc.control.nmpc.rti import RtiSolver  # rti imports this module
 
-    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="exact")
+    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="gauss-newton")
 
 
-def _make_rti_gn(tr: Transcription) -> NmpcSolver:
+def _make_rti_exact(tr: Transcription) -> NmpcSolver:
     from sailnmpc.control.nmpc.rti import RtiSolver
 
-    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="gauss-newton")
+    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="exact")
 
 
 _REGISTRY: dict[str, Callable[[Transcription], NmpcSolver]] = {
     "ipopt": _make_ipopt,
     "rti": _make_rti,
-    "rti-gn": _make_rti_gn,
+    "rti-exact": _make_rti_exact,
 }
 
 
