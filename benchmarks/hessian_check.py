@@ -13,6 +13,7 @@ relative to IPOPT's (only meaningful with a small gap) and the iterations used. 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -39,7 +40,7 @@ def main() -> None:
     sqp = {
         h: RtiSolver(
             tr, hessian=h, max_iter=15, warm_step_tol=1e-6, defect_tol=1e-9, fallback="none"
-        )  # fmt: skip
+        )
         for h in ("gauss-newton", "exact")
     }
     plant, dt = setup.plant, setup.sample_time_s
@@ -54,7 +55,7 @@ def main() -> None:
         ref = setup.reference(t, x, wind)
         if k >= k0 and ctrl._plan is not None and ctrl._lam_g is not None:
             corr = getattr(outer, "correction_mps", 0.0)
-            p = ctrl.parameters(x, type(ref)(**{**ref.__dict__, "u_mps": ref.u_mps + corr}), wind)
+            p = ctrl.parameters(x, dataclasses.replace(ref, u_mps=ref.u_mps + corr), wind)
             guess = tr.with_feasible_slacks(tr.shift_propagated(ctrl._plan, p), p)
             lam = tr.shift_multipliers(ctrl._lam_g)
             best = ipopt.solve(p, guess)

@@ -43,9 +43,9 @@ class GuidanceParams:
     corner_tack_s : when another leg follows, the zigzag also tacks towards the path once coming
         back would take the time left on the leg, ``|y_e| / |dy_e/dt| + corner_tack_s`` (s);
         0 disables it (the paper).
-    corner_plan_s : within this time of a corner (s) the zigzag plans its last boards so that
-        the boat arrives on the tack that leads into the next leg, tacking early where that
-        beats arriving on the other tack (see :mod:`sailnmpc.guidance.corner`); 0 = off.
+    corner_plan_s : within this time of a corner (s) the zigzag narrows its last boards so
+        that the boat arrives on the tack that leads into the next leg (see
+        :mod:`sailnmpc.guidance.corner`); 0 = off.
     tack_duration_s : the arrival planner's model of a tack: the cross-track rate reverses
         linearly over this time (s), so the boat first drifts on by ``v * T / 4`` and is back
         where it tacked after ``T``.

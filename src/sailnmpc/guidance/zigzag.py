@@ -160,10 +160,10 @@ class ZigzagStateMachine:
             coming back would take at least the time left, ``|y_e| / |dy_e/dt| +
             corner_tack_s``, so that it reaches the corner near the path (a deviation from the
             paper: otherwise the next leg starts up to d off its reference point).
-        goal : what the next leg wants (:class:`~sailnmpc.guidance.corner.CornerGoal`). With
-            ``corner_plan_s > 0`` and ``time_to_corner_s <= corner_plan_s`` the arrival
-            planner (:func:`~sailnmpc.guidance.corner.plan_corridor`, re-planned at 1 Hz)
-            replaces the corner tack above: it narrows the corridor of the boards left
+        goal : what the next leg wants (:class:`~sailnmpc.guidance.corner.CornerGoal`), given
+            by the owner within ``corner_plan_s`` of a corner. Then the arrival planner
+            (:func:`~sailnmpc.guidance.corner.plan_corridor`, re-planned at 1 Hz) replaces the
+            corner tack above: it narrows the corridor of the boards left
             (``self.corridor_m``) so that the boat reaches the corner on ``goal.side`` near
             ``goal.target_y_m``.
         """
@@ -176,18 +176,13 @@ class ZigzagStateMachine:
                 self.tack_complete = True
         dt = t - self._t_last if t > self._t_last else 0.0
         self._t_last = t
-        if self.tack_complete:
+        if self.tack_complete and p.corner_plan_s > 0.0:  # the planner's lateral speed
             speed = abs(y_e_rate_mps)
             if math.isnan(self.lateral_speed_mps):
                 self.lateral_speed_mps = speed
             else:
                 self.lateral_speed_mps += min(dt / 10.0, 1.0) * (speed - self.lateral_speed_mps)
-        planning = (
-            goal is not None
-            and goal.side != 0
-            and p.corner_plan_s > 0.0
-            and time_to_corner_s <= p.corner_plan_s
-        )
+        planning = goal is not None and goal.side != 0
         if not planning:
             self.corridor_m = p.corridor_m
         elif self.tack_complete and t >= self._t_plan:  # re-plan the boards left, at 1 Hz

@@ -49,8 +49,11 @@ class ConicQp:
         self._bind += [(self._buf.set_res, j, memoryview(a)) for j, a in enumerate(self.q_out)]
         self.stats: dict = {}
 
-    def step(self, w: np.ndarray, p: np.ndarray) -> tuple[bool, np.ndarray]:
-        """One Gauss-Newton SQP step from ``w``; returns (QP success, new iterate)."""
+    def step(
+        self, w: np.ndarray, p: np.ndarray, lam_g: np.ndarray | None = None
+    ) -> tuple[bool, np.ndarray]:
+        """One Gauss-Newton SQP step from ``w``; returns (QP success, new iterate).
+        ``lam_g`` is ignored (the same signature as :meth:`.HpipmQp.step`)."""
         d = self.data
         d.inputs[0][:] = w
         d.inputs[1][:] = p

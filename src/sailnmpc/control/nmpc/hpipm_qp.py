@@ -174,7 +174,6 @@ class HpipmQp:
         fun, lay = _qp_data(tr, self.ubw, eps, exact_hessian)
         self.data = BufferedFunction(compiled(fun) if codegen else fun)
         self._lay, self._keep, n = lay, [], tr.horizon
-        self.exact_hessian = bool(exact_hessian)
         self.clipped = 0  # stages whose block the last step clipped
         self._blocks = (
             StageBlocks(lay["off"], lay["dims"][1], lay["dims"][0], margin=max(eps, 1e-9))
@@ -299,9 +298,8 @@ def _qp_data(
     w_lin[tr.idx_x[0].tolist()] = pb[:nx]
     lb = ca.SX.sym("lam_g", tr.n_g)  # multipliers of the exact Hessian (unused otherwise)
     jac = [tr.residual, ca.jacobian(tr.residual, tr.w), tr.g, ca.jacobian(tr.g, tr.w)]
-    lam = ca.SX.sym("lam", tr.n_g)
-    jac.append(ca.hessian(ca.dot(lam, tr.g), tr.w)[0] if exact else ca.SX(tr.n_w, tr.n_w))
-    r, jr, gv, jg, hc = ca.Function("lin", [tr.w, tr.p, lam], jac)(w_lin, pb, lb)
+    jac.append(ca.hessian(ca.dot(lb, tr.g), tr.w)[0] if exact else ca.SX(tr.n_w, tr.n_w))
+    r, jr, gv, jg, hc = ca.Function("lin", [tr.w, tr.p, lb], jac)(w_lin, pb, lb)
     stage = np.full(tr.n_w, -1)  # every residual row must touch one stage's [X_k, U_k]
     for k in range(n + 1):
         stage[tr.idx_x[k]] = k

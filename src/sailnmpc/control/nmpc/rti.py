@@ -115,8 +115,8 @@ class RtiSolver:
         (:class:`~.convexify.StageBlocks`); needs ``qp_solver = "hpipm"``. Gauss-Newton ignores
         the curvature of the sail force in the sail angle: where the optimum is the thrust
         maximum (close-hauled, speed below its reference, paper-comb leg 2) its iterates
-        cycle (15 iterations leave dynamics gaps of 0.01-0.03 m/s) and the sail trim lags
-        the optimum, while exact-Hessian SQP converges to IPOPT's solution in 6-7.
+        cycle and the sail trim lags the optimum, while exact-Hessian SQP reaches IPOPT's
+        solution (``benchmarks/hessian_check.py``).
     qp_options : dict or None
         For ``"hpipm"`` keyword arguments of :class:`~.hpipm_qp.HpipmQp` (``mode``, ``mu0``,
         ``tol_comp``, ``iter_max``, further IPM options); otherwise extra options of the
@@ -240,7 +240,7 @@ class RtiSolver:
         ok, iters, cost, defect = True, 0, math.nan, math.nan
         lam = lam_g0 if self.exact else None  # first exact step: the shifted multipliers
         while iters < cap:
-            ok, w_new = qp.step(w, p, lam) if self.exact else qp.step(w, p)
+            ok, w_new = qp.step(w, p, lam)
             self.last_qp_stats = qp.stats
             iters += 1
             if not ok:
