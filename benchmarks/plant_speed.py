@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from sailnmpc.codegen import BufferedFunction
-from sailnmpc.control.base import WindSample
+from sailnmpc.core.types import WindSample
 from sailnmpc.environment.wind import PaperVariableWind
 from sailnmpc.model.params import Limits, seagull
 from sailnmpc.model.plant import Plant, PlantConfig, build_sample_map

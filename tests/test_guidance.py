@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sailnmpc.control.base import ReferenceSource, WindSample
+from sailnmpc.core.angles import wrap_angle
+from sailnmpc.core.types import ReferenceSource, WindSample
 from sailnmpc.guidance.los import (
     GuidanceParams,
     clip_no_go,
@@ -20,7 +21,6 @@ from sailnmpc.guidance.setpoints import SetpointSchedule
 from sailnmpc.guidance.tracking import ConstantSpeedLimit, TrajectoryGuidance
 from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
 from sailnmpc.guidance.zigzag import ZigzagStateMachine, zigzag_heading, zigzag_speed
-from sailnmpc.model.dynamics import wrap_angle
 
 DEG = math.pi / 180.0
 COMB = [(1000.0, 1.0, math.pi / 2), (1000.0, 0.5, 0.0), (1000.0, 1.0, -math.pi / 2)]

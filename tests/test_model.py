@@ -10,17 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sailnmpc.control.base import WindSample
-from sailnmpc.model.dynamics import (
-    N_SIM_STATE,
-    CasadiMath,
-    NumpyMath,
-    S,
-    casadi_rhs,
-    control_rhs,
-    forces,
-    rhs,
-)
+from sailnmpc.core.state import N_SIM_STATE, S
+from sailnmpc.core.types import WindSample
+from sailnmpc.model.dynamics import CasadiMath, NumpyMath, casadi_rhs, control_rhs, forces, rhs
 from sailnmpc.model.params import BoatParams, Limits, seagull
 from sailnmpc.model.plant import Plant, PlantConfig, build_sample_map
 

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from sailnmpc.control.base import Reference, WindSample
 from sailnmpc.control.mpc import LinearMpcController, MpcSettings
-from sailnmpc.model.dynamics import CONTROL_STATE, N_SIM_STATE, NumpyMath, S, control_rhs
+from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
+from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.model.dynamics import NumpyMath, control_rhs
 from sailnmpc.model.params import Limits, seagull
 from sailnmpc.model.plant import Plant, PlantConfig
 

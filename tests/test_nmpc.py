@@ -8,17 +8,18 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from sailnmpc.control.base import Reference, WindSample
 from sailnmpc.control.nmpc import (
     IpoptSolver,
     NmpcController,
     NmpcSettings,
     Transcription,
-    heading_reference,
     make_solver,
     nogo_active,
 )
-from sailnmpc.model.dynamics import CONTROL_STATE, N_SIM_STATE, NumpyMath, S, rhs
+from sailnmpc.core.angles import heading_reference
+from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
+from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.model.dynamics import NumpyMath, rhs
 from sailnmpc.model.params import Limits, seagull
 from sailnmpc.model.plant import Plant, PlantConfig
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from sailnmpc.model.dynamics import wrap_angles
+from sailnmpc.core.angles import wrap_angles
 from tests.paper_helpers import edited, run
 
 ACTUATOR_KEYS = ("sail_angle", "rudder_angle", "sail_rate", "rudder_rate")

@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sailnmpc.control.base import WindSample, rate_towards
-from sailnmpc.model.dynamics import NumpyMath, S, rhs
+from sailnmpc.core.state import S
+from sailnmpc.core.types import WindSample, rate_towards
+from sailnmpc.model.dynamics import NumpyMath, rhs
 from sailnmpc.model.params import Limits, seagull
 from sailnmpc.model.plant import Plant, PlantConfig
 from sailnmpc.model.polar import Polar, compute_polar, print_polar_table, write_polar

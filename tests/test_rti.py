@@ -10,7 +10,7 @@ import pytest
 from sailnmpc.analysis.metrics import constraint_violations
 from sailnmpc.control.nmpc.rti import RESCUED, RtiSolver
 from sailnmpc.control.nmpc.solvers import IpoptSolver
-from sailnmpc.model.dynamics import wrap_angles
+from sailnmpc.core.angles import wrap_angles
 from sailnmpc.scenarios.build import build_setup, limits, load_scenario
 from sailnmpc.sim.loop import simulate
 

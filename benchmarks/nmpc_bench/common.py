@@ -180,8 +180,9 @@ def nlp_parameters(tr, state, ref, wind) -> np.ndarray:
     numpy.ndarray
         [x0 (8), u_d, psi_ref, wind speed, wind from, nogo_on].
     """
-    from sailnmpc.control.nmpc.controller import heading_reference, nogo_active
-    from sailnmpc.model.dynamics import CONTROL_STATE, S
+    from sailnmpc.control.nmpc.controller import nogo_active
+    from sailnmpc.core.angles import heading_reference
+    from sailnmpc.core.state import CONTROL_STATE, S
 
     state = np.asarray(state, dtype=float)
     psi = float(state[S.PSI])
@@ -213,7 +214,7 @@ class ExternalController:
 
     def __call__(self, t, state, ref, wind):
         """One control step: solve for the current parameters, return a ``Command``."""
-        from sailnmpc.control.base import Command
+        from sailnmpc.core.types import Command
 
         ans = self.client.solve(nlp_parameters(self.tr, state, ref, wind))
         self.inner_times.append(ans.get("t_inner", math.nan))
@@ -246,7 +247,7 @@ class NaiveOptiController:
         """One control step: build and solve the Opti problem, return a ``Command``."""
         import casadi as ca
 
-        from sailnmpc.control.base import Command
+        from sailnmpc.core.types import Command
 
         tr, st, lim = self.tr, self.tr.settings, self.tr.limits
         t0 = time.perf_counter()

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from sailnmpc.model.dynamics import wrap_angles as _wrap
+from sailnmpc.core.angles import in_no_go
+from sailnmpc.core.angles import wrap_angles as _wrap
 from sailnmpc.model.params import Limits
 from sailnmpc.sim.log import Result
 
@@ -68,13 +69,16 @@ def nogo_violations(result: Result, lim: Limits, tol_rad: float = 0.0) -> int:
     edge can move that far in one sample, further than the boat can turn, and the controller
     sees the new direction only at that sample.
     """
-    rel = _wrap(result["psi_rad"] - result["wind_from_rad"])
-    ref_rel = _wrap(result["psi_ref_rad"] - result["wind_from_rad"])
+    psi, wind = result["psi_rad"], result["wind_from_rad"]
+    rel = _wrap(psi - wind)
+    ref_rel = _wrap(result["psi_ref_rad"] - wind)
     edge = lim.no_go_half_rad - math.radians(0.5) - tol_rad
+    inside = in_no_go(psi, wind, lim.no_go_half_rad).tolist()
+    deep = in_no_go(psi, wind, edge).tolist()
     armed = False
     count = 0
     prev_sides = (0.0, 0.0)
-    for a, b in zip(rel.tolist(), ref_rel.tolist(), strict=True):
+    for a, b, zone, violation in zip(rel.tolist(), ref_rel.tolist(), inside, deep, strict=True):
         if not math.isfinite(b):
             armed = False
             continue
@@ -82,9 +86,9 @@ def nogo_violations(result: Result, lim: Limits, tol_rad: float = 0.0) -> int:
         if sides != prev_sides or sides[0] != sides[1]:
             armed = False
         prev_sides = sides
-        if sides[0] == sides[1] and abs(a) >= lim.no_go_half_rad:
+        if sides[0] == sides[1] and not zone:
             armed = True
-        elif armed and abs(a) < edge:
+        elif armed and violation:
             count += 1
     return count
 

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from sailnmpc.model.dynamics import wrap_angles  # noqa: E402
+from sailnmpc.core.angles import wrap_angles  # noqa: E402
 from sailnmpc.sim.log import Result  # noqa: E402
 
 

@@ -85,14 +85,15 @@ def parse_assignment(text: str, what: str) -> tuple[str, list[Any]]:
 # ----------------------------------------------------------------- scenario editing
 
 
-def _path_parts(path: str) -> list[str]:
+def path_parts(path: str) -> list[str]:
+    """The keys of a dotted path, list indices as strings: ``a.b[0].c`` -> ``[a, b, 0, c]``."""
     return [p for p in re.sub(r"\[(\d+)\]", r".\1", path).split(".") if p != ""]
 
 
 def set_path(data: dict[str, Any], path: str, value: Any, source: str) -> None:
     """Set the dotted ``path`` (list items by index: ``reference.legs.0.duration_s`` or
     ``reference.legs[0].duration_s``) in ``data`` in place; missing tables are created."""
-    parts = _path_parts(path)
+    parts = path_parts(path)
     if not parts:
         raise ScenarioError(f"{source}: empty field name")
     node: Any = data
@@ -152,7 +153,8 @@ def rotate_data(data: dict[str, Any], angle_deg: float, source: str) -> None:
         entry["heading_deg"] = _wrap_deg(entry["heading_deg"] + angle_deg)
 
 
-def _fmt(value: Any) -> str:
+def format_value(value: Any) -> str:
+    """A value as it appears in run ids and option echoes (``0.5``, ``true``, ``rk4``)."""
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, float):
@@ -162,19 +164,19 @@ def _fmt(value: Any) -> str:
 
 def run_id(values: dict[str, Any], seed: int) -> str:
     """Stable, readable run name: ``rotate=45_seed=3``."""
-    return "_".join([f"{k}={_fmt(v)}" for k, v in values.items()] + [f"seed={seed}"])
+    return "_".join([f"{k}={format_value(v)}" for k, v in values.items()] + [f"seed={seed}"])
 
 
-def _clean(data: dict[str, Any]) -> dict[str, Any]:
+def drop_none(data: dict[str, Any]) -> dict[str, Any]:
     """Drop ``None`` entries (defaults), as in a TOML file, so the mapping re-validates."""
     out: dict[str, Any] = {}
     for k, v in data.items():
         if v is None:
             continue
         if isinstance(v, dict):
-            out[k] = _clean(v)
+            out[k] = drop_none(v)
         elif isinstance(v, list):
-            out[k] = [_clean(x) if isinstance(x, dict) else x for x in v]
+            out[k] = [drop_none(x) if isinstance(x, dict) else x for x in v]
         else:
             out[k] = v
     return out

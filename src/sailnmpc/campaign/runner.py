@@ -28,7 +28,14 @@ from pathlib import Path
 from typing import Any
 
 from sailnmpc.campaign.aggregate import classify, is_done, record
-from sailnmpc.campaign.edit import _clean, _fmt, _path_parts, rotate_data, run_id, set_path
+from sailnmpc.campaign.edit import (
+    drop_none,
+    format_value,
+    path_parts,
+    rotate_data,
+    run_id,
+    set_path,
+)
 from sailnmpc.campaign.spec import CampaignSpec, RunSpec
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError
@@ -51,7 +58,7 @@ def _boat(section: Any) -> Any:
 def _apply_mismatch(
     data: dict[str, Any], nominal: schema.Scenario, path: str, factor: Any, src: str
 ) -> None:
-    parts = _path_parts(path)
+    parts = path_parts(path)
     if len(parts) != 2 or parts[0] != "boat":
         raise ScenarioError(f"{src}: {path}: a mismatch names a boat field, e.g. boat.mass_kg")
     if not isinstance(factor, int | float) or isinstance(factor, bool):
@@ -108,26 +115,26 @@ def _one_run(spec: CampaignSpec, values: dict[str, Any], combo: tuple, seed: int
     _seed_data(data, seed)
     pending = []
     for var, value in zip(spec.variations, combo, strict=True):
-        src = f"--{'vary' if var.kind == 'set' else var.kind} {var.path}={_fmt(value)}"
+        src = f"--{'vary' if var.kind == 'set' else var.kind} {var.path}={format_value(value)}"
         if var.kind == "rotate":
-            src = f"--rotate {_fmt(value)}"
+            src = f"--rotate {format_value(value)}"
             if not isinstance(value, int | float) or isinstance(value, bool):
                 raise ScenarioError(f"{src}: the angle must be a number (deg)")
             rotate_data(data, float(value), src)
         elif var.kind == "set":
             set_path(data, var.path, value, src)
-            schema.parse_scenario(_clean(data), src)
+            schema.parse_scenario(drop_none(data), src)
         else:
             pending.append((var, value, src))
     where = f"{spec.name}[{run_id(values, seed)}]"
-    final = nominal = schema.parse_scenario(_clean(data), where)
+    final = nominal = schema.parse_scenario(drop_none(data), where)
     controller_boat = None
     if pending:
         controller_boat = nominal.boat.model_dump(mode="json")
         for var, value, src in pending:
             _apply_mismatch(data, nominal, var.path, value, src)
-            schema.parse_scenario(_clean(data), src)
-        final = schema.parse_scenario(_clean(data), where)
+            schema.parse_scenario(drop_none(data), src)
+        final = schema.parse_scenario(drop_none(data), where)
     for scen in (nominal, final):
         try:
             _boat(scen.boat)
@@ -137,7 +144,7 @@ def _one_run(spec: CampaignSpec, values: dict[str, Any], combo: tuple, seed: int
         run_id=run_id(values, seed),
         values=values,
         seed=seed,
-        scenario=_clean(final.model_dump(mode="json")),
+        scenario=drop_none(final.model_dump(mode="json")),
         base_dir=str(spec.base_dir),
         controller_boat=controller_boat,
         figures=spec.figures,

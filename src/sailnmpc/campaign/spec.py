@@ -48,7 +48,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError
 
-from sailnmpc.campaign.edit import _clean, parse_assignment, parse_values, set_path
+from sailnmpc.campaign.edit import drop_none, parse_assignment, parse_values, set_path
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError
 
@@ -229,7 +229,7 @@ def build_campaign(
     if sec and file_dir is not None and Path(name_or_path).suffix == ".toml":
         name_or_path = str(file_dir / name_or_path)
     scen, base = load_scenario(name_or_path)
-    data = _clean(scen.model_dump(mode="json"))
+    data = drop_none(scen.model_dump(mode="json"))
     variations: list[Variation] = []
     if sec:
         for key, value in _flatten(sec.set).items():
@@ -242,7 +242,7 @@ def build_campaign(
         ]
     name = (sec.name if sec else "") or scen.scenario.name
     src = f"{name}[campaign.set]" if sec else name
-    data = _clean(schema.parse_scenario(data, src).model_dump(mode="json"))
+    data = drop_none(schema.parse_scenario(data, src).model_dump(mode="json"))
     if rotate is not None:
         variations.insert(0, Variation("rotate", "rotate", tuple(parse_values(rotate, "--rotate"))))
     variations += [Variation("set", *_axis(text, "--vary")) for text in vary]

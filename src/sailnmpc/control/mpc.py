@@ -25,9 +25,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sailnmpc.control.base import Command, Reference, WindSample
-from sailnmpc.control.nmpc.controller import heading_reference
-from sailnmpc.model.dynamics import CONTROL_STATE, N_CTRL_STATE, N_INPUT, S, casadi_rhs
+from sailnmpc.core.angles import heading_reference
+from sailnmpc.core.state import CONTROL_STATE, N_CTRL_STATE, N_INPUT, S
+from sailnmpc.core.types import Command, Reference, WindSample
+from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
 _NX, _NU, _NS = N_CTRL_STATE, N_INPUT, 2  # slacks per stage: xi_u, xi_phi

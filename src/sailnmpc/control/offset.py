@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from sailnmpc.control.base import Command, Controller, Reference, WindSample
-from sailnmpc.model.dynamics import S
+from sailnmpc.core.state import S
+from sailnmpc.core.types import Command, Controller, Reference, WindSample
 
 
 @dataclasses.dataclass(frozen=True)

@@ -7,8 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sailnmpc.control.base import Command, Reference, WindSample, rate_towards
-from sailnmpc.model.dynamics import S
+from sailnmpc.core.state import S
+from sailnmpc.core.types import Command, Reference, WindSample, rate_towards
 from sailnmpc.model.params import Limits
 
 

@@ -17,8 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sailnmpc.control.base import Command, Reference, WindSample, rate_towards
-from sailnmpc.model.dynamics import NumpyMath, S, apparent_wind, wrap_angle
+from sailnmpc.core.angles import wrap_angle
+from sailnmpc.core.state import S
+from sailnmpc.core.types import Command, Reference, WindSample, rate_towards
+from sailnmpc.model.dynamics import NumpyMath, apparent_wind
 from sailnmpc.model.params import BoatParams, Limits
 
 

@@ -2,7 +2,7 @@
 
 Convention (meteorological, spec [A1]): the wind direction is the direction the wind blows
 **from**, in radians clockwise from north (x north, y east). A wind "from 0" blows from the
-north towards the south. Every model returns a :class:`~sailnmpc.control.base.WindSample`
+north towards the south. Every model returns a :class:`~sailnmpc.core.types.WindSample`
 at a sample time; the simulator holds it over the control sample (zero-order hold).
 """
 
@@ -16,7 +16,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from sailnmpc.control.base import WindSample
+from sailnmpc.core.types import WindSample
 
 
 @runtime_checkable

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from sailnmpc.model.dynamics import wrap_angle
+from sailnmpc.core.angles import in_no_go, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -136,11 +136,6 @@ def side(angle_rad: float) -> int:
     return 1 if angle_rad >= 0.0 else -1
 
 
-def in_no_go(heading_rad: float, psi_tw_rad: float, half_rad: float) -> bool:
-    """True iff ``|wrap(heading - psi_tw)| < half`` (spec [A2]: inside the no-go zone)."""
-    return abs(wrap_angle(heading_rad - psi_tw_rad)) < half_rad
-
-
 def drift_angle(u_mps: float, v_mps: float, phi_rad: float, params: GuidanceParams) -> float:
     """Drift (leeway) angle beta = atan2(v cos phi, u) (rad), spec 5.1, guarded as [A16]:
     0 when ``u < beta_u_min_mps`` and clamped to ``+-beta_max_rad``."""
@@ -192,7 +187,7 @@ def clip_no_go(
     """Clip a heading that falls in the no-go zone to the *path-side* boundary (spec [A16]):
     psi_tw + s_A (half + theta), s_A = sign(wrap(psi_A - psi_tw)). Returns (heading, clipped)."""
     half = params.no_go_half_rad
-    if abs(wrap_angle(heading_rad - psi_tw_rad)) >= half:
+    if not in_no_go(heading_rad, psi_tw_rad, half):
         return heading_rad, False
     s_a = side(wrap_angle(psi_a_rad - psi_tw_rad))
     return psi_tw_rad + s_a * (half + params.overshoot_rad), True

@@ -1,6 +1,6 @@
 """Piecewise-constant set-point schedules (paper Sections 5.1.1 and 5.1.2; spec 6.1, 6.2).
 
-A :class:`SetpointSchedule` is a :class:`sailnmpc.control.base.ReferenceSource` that returns
+A :class:`SetpointSchedule` is a :class:`sailnmpc.core.types.ReferenceSource` that returns
 ``Reference(u_d, psi_d)`` (mode 0) from a list of ``(t_s, u_mps, psi_rad)`` entries, each held
 from its ``t_s`` on. Scenario 2 of the paper, for instance, is::
 
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sailnmpc.control.base import Reference, WindSample
+from sailnmpc.core.types import Reference, WindSample
 from sailnmpc.guidance.trajectory import finite_triple
 
 

@@ -1,7 +1,7 @@
 """Straight-line trajectory guidance: LOS outside the no-go zone, zigzag inside (paper
 Section 4, Fig. 8; spec sections 5 and 8).
 
-:class:`TrajectoryGuidance` is a :class:`sailnmpc.control.base.ReferenceSource`. At every
+:class:`TrajectoryGuidance` is a :class:`sailnmpc.core.types.ReferenceSource`. At every
 sample it computes the reference point (x_d, y_d), the path-frame errors (x_e, y_e), decides
 between LOS (mode 1) and the latched zigzag (mode 2, spec [A18]) and returns the surge and
 heading references u_d = U_d cos(beta), psi_d.
@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sailnmpc.control.base import Reference, WindSample
+from sailnmpc.core.angles import wrap_angle
+from sailnmpc.core.types import Reference, WindSample
 from sailnmpc.guidance.corner import CornerGoal
 from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading, side
 from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
@@ -25,7 +26,7 @@ from sailnmpc.guidance.zigzag import (
     zigzag_heading,
     zigzag_speed,
 )
-from sailnmpc.model.dynamics import wrap_angle
+from sailnmpc.model.dynamics import FloatMath, kinematics
 
 
 class ConstantSpeedLimit:
@@ -164,7 +165,7 @@ class TrajectoryGuidance:
         [u, v, p, r, phi, psi, x, y, delta_s, delta_r] and the current wind."""
         p = self.params
         vals = state.tolist() if hasattr(state, "tolist") else list(state)
-        u, v, _, _, phi, psi, x, y = vals[:8]
+        u, v, p_rate, r_rate, phi, psi, x, y = vals[:8]
         true = self.trajectory.sample(t)
         path = self.trajectory.anticipated(t, p.corner_lead_s, true)
         psi_a = path.course_rad
@@ -189,9 +190,7 @@ class TrajectoryGuidance:
         elif zigzag_active_for(psi_a, psi_tw, p):
             zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
 
-        cphi = math.cos(phi)
-        x_dot = u * math.cos(psi) - v * cphi * math.sin(psi)
-        y_dot = u * math.sin(psi) + v * cphi * math.cos(psi)
+        _, _, x_dot, y_dot = kinematics(FloatMath, (u, v, p_rate, r_rate), phi, psi)
         y_e_rate = -s * x_dot + c * y_dot
         if zz.active:
             t_left = self._time_to_corner(t)

@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import math
 
+from sailnmpc.core.angles import in_no_go, wrap_angle
 from sailnmpc.guidance.corner import CornerGoal, plan_corridor
 from sailnmpc.guidance.los import GuidanceParams, side
-from sailnmpc.model.dynamics import wrap_angle
 
 
 def zigzag_active_for(
@@ -36,7 +36,7 @@ def zigzag_active_for(
 ) -> bool:
     """True iff the path course itself is upwind: |wrap(psi_A - psi_tw)| < half + margin
     (spec [A18] latch condition)."""
-    return abs(wrap_angle(psi_a_rad - psi_tw_rad)) < params.no_go_half_rad + margin_rad
+    return in_no_go(psi_a_rad, psi_tw_rad, params.no_go_half_rad + margin_rad)
 
 
 def zigzag_heading(psi_tw_rad: float, sigma: int, params: GuidanceParams) -> float:

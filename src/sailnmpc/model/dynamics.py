@@ -5,49 +5,21 @@ The right-hand side is written over a tiny math namespace (:class:`NumpyMath` or
 NumPy arrays, used by tests and analysis) and symbolically (CasADi ``SX``, used by the plant's
 compiled integrator and by the MPC/NMPC prediction models).
 
-State layout (simulation state, 10 entries; spec section 1.1)::
-
-    [u, v, p, r, phi, psi, x, y, delta_s, delta_r]
-
-with units m/s, m/s, rad/s, rad/s, rad, rad, m, m, rad, rad. The controller state of the
-paper (8 entries) drops the position: ``[u, v, p, r, phi, psi, delta_s, delta_r]``.
-The input is the actuator rate vector ``[omega_s, omega_r]`` in rad/s.
+The state layouts (10-entry simulation state, 8-entry controller state, 2 inputs) are those of
+:mod:`sailnmpc.core.state`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import IntEnum
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from sailnmpc.core.state import CONTROL_STATE, N_CTRL_STATE, N_INPUT, N_SIM_STATE, S
 from sailnmpc.model.params import BoatParams
-
-
-class S(IntEnum):
-    """Indices of the 10-entry simulation state."""
-
-    U = 0
-    V = 1
-    P = 2
-    R = 3
-    PHI = 4
-    PSI = 5
-    X = 6
-    Y = 7
-    DS = 8
-    DR = 9
-
-
-#: indices of the 8-entry NMPC state inside the simulation state (paper Section 3.2)
-CONTROL_STATE = (S.U, S.V, S.P, S.R, S.PHI, S.PSI, S.DS, S.DR)
-STATE_NAMES = ("u", "v", "p", "r", "phi", "psi", "x", "y", "delta_s", "delta_r")
-N_SIM_STATE = 10
-N_CTRL_STATE = 8
-N_INPUT = 2
 
 
 class NumpyMath:
@@ -60,6 +32,18 @@ class NumpyMath:
     @staticmethod
     def stack(items: list[Any]) -> np.ndarray:
         return np.array(np.broadcast_arrays(*items), dtype=float)
+
+
+class FloatMath:
+    """Math namespace for plain Python floats (:mod:`math`; what the guidance uses)."""
+
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+    sqrt = staticmethod(math.sqrt)
+
+    @staticmethod
+    def stack(items: list[Any]) -> list[Any]:
+        return list(items)
 
 
 class CasadiMath:
@@ -207,6 +191,21 @@ def forces(
     return Forces(surge=x_s + x_r + x_h, sway=y_s + y_r + y_k + y_h, roll=roll, yaw=yaw)
 
 
+def kinematics(
+    m: Any, nu: tuple[Any, Any, Any, Any], phi: Any, psi: Any
+) -> tuple[Any, Any, Any, Any]:
+    """Kinematics of paper Eq. 2: ``(phi_dot, psi_dot, x_dot, y_dot)`` from the body velocities
+    ``nu = (u, v, p, r)`` (m/s, m/s, rad/s, rad/s), roll ``phi`` and heading ``psi`` (rad).
+
+    ``x`` points north, ``y`` east (m); ``psi_dot = r cos(phi)``, ``phi_dot = p``.
+    """
+    u, v, p, r = nu
+    cphi = m.cos(phi)
+    x_dot = u * m.cos(psi) - v * cphi * m.sin(psi)
+    y_dot = u * m.sin(psi) + v * cphi * m.cos(psi)
+    return p, r * cphi, x_dot, y_dot
+
+
 def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: BoatParams) -> Any:
     """Time derivative of the 10-entry simulation state (spec section 2.6, paper Eq. 1-3).
 
@@ -240,11 +239,8 @@ def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: Boa
     v_dot = (f.sway - m11 * u * r) / m22
     p_dot = f.roll / m44
     r_dot = (f.yaw + munk * u * v) / m66
-    # kinematics (paper Eq. 2)
-    cphi = m.cos(phi)
-    x_dot = u * m.cos(psi) - v * cphi * m.sin(psi)
-    y_dot = u * m.sin(psi) + v * cphi * m.cos(psi)
-    return m.stack([u_dot, v_dot, p_dot, r_dot, p, r * cphi, x_dot, y_dot, rates[0], rates[1]])
+    phi_dot, psi_dot, x_dot, y_dot = kinematics(m, (u, v, p, r), phi, psi)  # paper Eq. 2
+    return m.stack([u_dot, v_dot, p_dot, r_dot, phi_dot, psi_dot, x_dot, y_dot, rates[0], rates[1]])
 
 
 def control_rhs(
@@ -274,14 +270,3 @@ def casadi_rhs(bp: BoatParams, *, control_state: bool = False) -> ca.Function:
     xs = [x[i] for i in range(n)]
     xdot = fun(CasadiMath, xs, [w[0], w[1]], vw, dw, bp)
     return ca.Function("f", [x, w, vw, dw], [xdot], ["x", "w", "wind_speed", "wind_from"], ["xdot"])
-
-
-def wrap_angles(a: np.ndarray) -> np.ndarray:
-    """Wrap an array of angles to [-pi, pi) (rad); the array twin of :func:`wrap_angle`."""
-    return np.remainder(np.asarray(a) + np.pi, 2.0 * np.pi) - np.pi
-
-
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to (-pi, pi] (rad)."""
-    w = math.remainder(a, 2.0 * math.pi)
-    return math.pi if w == -math.pi else w

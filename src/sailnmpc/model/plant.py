@@ -19,8 +19,9 @@ import casadi as ca
 import numpy as np
 
 from sailnmpc.codegen import BufferedFunction, compiled
-from sailnmpc.control.base import WindSample
-from sailnmpc.model.dynamics import N_INPUT, N_SIM_STATE, S, casadi_rhs
+from sailnmpc.core.state import N_INPUT, N_SIM_STATE, S
+from sailnmpc.core.types import WindSample
+from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
 _DS, _DR = int(S.DS), int(S.DR)

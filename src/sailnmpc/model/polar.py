@@ -38,8 +38,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from sailnmpc.control.base import WindSample
-from sailnmpc.model.dynamics import CasadiMath, rhs, wrap_angle
+from sailnmpc.core.angles import wrap_angle
+from sailnmpc.core.types import WindSample
+from sailnmpc.model.dynamics import CasadiMath, rhs
 from sailnmpc.model.params import BoatParams, Limits
 
 _TWO_PI = 2.0 * math.pi

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from sailnmpc.control.base import Controller, Reference, ReferenceSource, WindSample
+from sailnmpc.core.state import N_SIM_STATE, S
+from sailnmpc.core.types import Controller, Reference, ReferenceSource, WindSample
 from sailnmpc.environment.wind import ConstantWind, CsvWind, PaperVariableWind, WindModel
-from sailnmpc.model.dynamics import N_SIM_STATE, S
 from sailnmpc.model.params import BOAT_PRESETS, BoatParams, Limits
 from sailnmpc.model.plant import Plant, PlantConfig
 from sailnmpc.scenarios import schema

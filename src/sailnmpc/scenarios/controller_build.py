@@ -3,7 +3,7 @@ schema does not import the NLP machinery)."""
 
 from __future__ import annotations
 
-from sailnmpc.control.base import Controller
+from sailnmpc.core.types import Controller
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from sailnmpc.control.base import ReferenceSource
+from sailnmpc.core.types import ReferenceSource
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from sailnmpc.control.base import Command, Reference, WindSample
-from sailnmpc.model.dynamics import S
+from sailnmpc.core.state import S
+from sailnmpc.core.types import Command, Reference, WindSample
 
 
 class Col(IntEnum):

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sailnmpc.control.base import Controller, ReferenceSource
+from sailnmpc.core.types import Controller, ReferenceSource
 from sailnmpc.environment.wind import WindModel
 from sailnmpc.model.plant import Plant
 from sailnmpc.sim.log import Log, Result

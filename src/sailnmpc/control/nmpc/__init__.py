@@ -5,7 +5,7 @@
 :class:`NmpcController` is the closed-loop controller.
 """
 
-from sailnmpc.control.nmpc.controller import NmpcController, heading_reference, nogo_active
+from sailnmpc.control.nmpc.controller import NmpcController, nogo_active
 from sailnmpc.control.nmpc.solvers import IpoptSolver, SolveResult, available_solvers, make_solver
 from sailnmpc.control.nmpc.transcription import NmpcSettings, Transcription
 
@@ -16,7 +16,6 @@ __all__ = [
     "SolveResult",
     "Transcription",
     "available_solvers",
-    "heading_reference",
     "make_solver",
     "nogo_active",
 ]

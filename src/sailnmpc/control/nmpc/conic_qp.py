@@ -16,7 +16,7 @@ import numpy as np
 
 from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.control.nmpc.transcription import N_SOFT, Transcription
-from sailnmpc.model.dynamics import N_CTRL_STATE, N_INPUT
+from sailnmpc.core.state import N_CTRL_STATE, N_INPUT
 
 
 class ConicQp:

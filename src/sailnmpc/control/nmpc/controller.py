@@ -28,23 +28,17 @@ import math
 
 import numpy as np
 
-from sailnmpc.control.base import Command, Reference, WindSample
 from sailnmpc.control.nmpc.solvers import NmpcSolver, make_solver
 from sailnmpc.control.nmpc.transcription import NmpcSettings, Transcription
-from sailnmpc.model.dynamics import CONTROL_STATE, N_INPUT, S, wrap_angle
+from sailnmpc.core.angles import heading_reference, in_no_go, wrap_angle
+from sailnmpc.core.state import CONTROL_STATE, N_INPUT, S
+from sailnmpc.core.types import Command, Reference, WindSample
 from sailnmpc.model.params import BoatParams, Limits
-
-_CONTROL_IDX = np.array(CONTROL_STATE, dtype=int)
 
 
 def _sign(x: float) -> float:
     """``numpy.sign`` of one float (NaN stays NaN)."""
     return float(x > 0.0) - float(x < 0.0) if x == x else x
-
-
-def heading_reference(psi: float, psi_d: float) -> float:
-    """Shortest-turn heading reference unwrapped near ``psi`` (rad, spec [A11])."""
-    return psi + wrap_angle(psi_d - psi)
 
 
 def nogo_active(psi: float, psi_ref: float, wind_from: float, half_rad: float = 0.0) -> float:
@@ -58,10 +52,9 @@ def nogo_active(psi: float, psi_ref: float, wind_from: float, half_rad: float = 
     boat overshot the new tack by 40-50 deg (paper-comb leg 2). A boat that starts inside the
     zone (the paper's X0 heads into the wind) is likewise steered out by the heading cost.
     """
-    rel = wrap_angle(psi - wind_from)
-    side_now = _sign(rel)
+    side_now = _sign(wrap_angle(psi - wind_from))
     side_ref = _sign(wrap_angle(psi_ref - wind_from))
-    if side_now != side_ref or abs(rel) < half_rad:
+    if side_now != side_ref or in_no_go(psi, wind_from, half_rad):
         return 0.0
     return 1.0
 
@@ -128,7 +121,7 @@ class NmpcController:
     def parameters(self, state: np.ndarray, ref: Reference, wind: WindSample) -> np.ndarray:
         """The NLP parameter vector ``p`` for one sample (spec [A11], [A13], 4.1)."""
         state = np.asarray(state, dtype=float).ravel()
-        x0 = state[_CONTROL_IDX]
+        x0 = state[list(CONTROL_STATE)]
         psi = float(state[S.PSI])
         psi_ref = heading_reference(psi, ref.psi_rad)
         half = self._nogo_half

@@ -42,7 +42,7 @@ import numpy as np
 from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.control.nmpc.convexify import StageBlocks
 from sailnmpc.control.nmpc.transcription import N_SOFT, Transcription
-from sailnmpc.model.dynamics import N_CTRL_STATE
+from sailnmpc.core.state import N_CTRL_STATE
 
 #: HPIPM ``enum hpipm_mode``
 MODES = {"speed_abs": 0, "speed": 1, "balance": 2, "robust": 3}

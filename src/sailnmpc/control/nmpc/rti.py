@@ -39,7 +39,7 @@ from sailnmpc.control.nmpc.conic_qp import ConicQp
 from sailnmpc.control.nmpc.hpipm_qp import HpipmQp
 from sailnmpc.control.nmpc.solvers import SUCCESS_WORDS, IpoptSolver, SolveResult
 from sailnmpc.control.nmpc.transcription import N_SOFT, Transcription
-from sailnmpc.model.dynamics import N_CTRL_STATE
+from sailnmpc.core.state import N_CTRL_STATE
 
 #: status word of a sample whose RTI step was rejected and replaced by a full IPOPT solve
 RESCUED = "fallback-ipopt"

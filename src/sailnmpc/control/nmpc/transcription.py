@@ -40,7 +40,8 @@ import casadi as ca
 import numpy as np
 
 from sailnmpc.codegen import BufferedFunction
-from sailnmpc.model.dynamics import N_CTRL_STATE, N_INPUT, casadi_rhs
+from sailnmpc.core.state import N_CTRL_STATE, N_INPUT
+from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
 #: names of the entries of the parameter vector ``p``

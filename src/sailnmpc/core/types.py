@@ -1,4 +1,4 @@
-"""Small typed interfaces shared by the loop, the guidance and every controller.
+"""Small typed interfaces shared by the model, the loop, the guidance and every controller.
 
 The simulation loop (:func:`sailnmpc.sim.loop.simulate`) calls, at every control sample::
 
