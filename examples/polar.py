@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import math
 
+from sailnmpc.analysis.polar_output import print_polar_table
 from sailnmpc.model.params import Limits, seagull
-from sailnmpc.model.polar import compute_polar, print_polar_table
+from sailnmpc.model.polar import compute_polar
 
 
 def main() -> None:

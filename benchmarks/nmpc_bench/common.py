@@ -12,7 +12,6 @@ import dataclasses
 import math
 import sys
 import time
-import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,21 +25,15 @@ IX_U, IX_PHI, IX_PSI, IX_DS, IX_DR = 0, 4, 5, 6, 7
 def import_sailnmpc() -> None:
     """Make ``import sailnmpc.model.dynamics`` work, also from a foreign interpreter.
 
-    A worker interpreter may have only numpy and casadi: then the package ``__init__`` (which
-    pulls in the whole API and its dependencies) is bypassed and only ``sailnmpc.model`` is
-    loaded from this tree's ``src/``.
+    A worker interpreter may have only numpy and casadi and not this package installed: then
+    this tree's ``src/`` goes on ``sys.path``. ``import sailnmpc`` itself imports nothing
+    (its names load on first use), so ``sailnmpc.model`` needs no more than numpy and casadi.
     """
     try:
         import sailnmpc.model.dynamics  # noqa: F401
-
-        return
-    except ImportError:
-        for name in [m for m in sys.modules if m == "sailnmpc" or m.startswith("sailnmpc.")]:
-            del sys.modules[name]
-    pkg = types.ModuleType("sailnmpc")
-    pkg.__path__ = [str(SRC / "sailnmpc")]
-    sys.modules["sailnmpc"] = pkg
-    import sailnmpc.model.dynamics  # noqa: F401, F811
+    except ModuleNotFoundError:
+        sys.path.insert(0, str(SRC))
+        import sailnmpc.model.dynamics  # noqa: F401, F811
 
 
 def problem_data(tr) -> dict:

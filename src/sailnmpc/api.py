@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from sailnmpc.analysis import metrics, plots
+from sailnmpc.analysis import metrics
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.build import build_setup, limits, load_scenario
 from sailnmpc.sim.log import Log, Result
@@ -101,6 +101,8 @@ def write_run(
     written[0].write_text(result.to_csv_text())
     written[1].write_text(json.dumps(summary, indent=2, sort_keys=True, default=float) + "\n")
     if figures:
+        from sailnmpc.analysis import plots  # matplotlib only when figures are drawn
+
         name = scen.scenario.name
         written.append(plots.states_figure(result, out / "states.png", title=name))
         corridor = scen.guidance.corridor_m if _leg_ends(scen) else None

@@ -153,8 +153,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_polar(args: argparse.Namespace) -> int:
+    from sailnmpc.analysis.polar_output import print_polar_table, write_polar
     from sailnmpc.model.params import Limits, seagull
-    from sailnmpc.model.polar import compute_polar, print_polar_table, write_polar
+    from sailnmpc.model.polar import compute_polar
 
     if not (args.wind_speed > 0 and args.wind_speed < 100):
         raise ScenarioError(f"--wind-speed: expected 0 < value < 100 m/s (got {args.wind_speed})")

@@ -1,4 +1,5 @@
-"""Animation of a run seen from above (east right, north up); Agg backend only.
+"""Animation of a run seen from above (east right, north up), drawn on a figure with its own
+Agg canvas (matplotlib's object API; no pyplot, no backend switch).
 
 The boat is drawn from its logged state: hull outline at heading ``psi``, the sail as a line
 from the mast at ``delta_s`` to the centreline (``delta_s > 0``: boom to port), the rudder at
@@ -16,16 +17,14 @@ import shutil
 import tempfile
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib import animation
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import animation  # noqa: E402
-
-from sailnmpc.scenarios.schema import ScenarioError  # noqa: E402
-from sailnmpc.sim.log import Result  # noqa: E402
-from sailnmpc.sim.outputs import OutputError, check_writable  # noqa: E402
+from sailnmpc.analysis.plots import new_figure
+from sailnmpc.scenarios.schema import ScenarioError
+from sailnmpc.sim.log import Result
+from sailnmpc.sim.outputs import OutputError, check_writable
 
 
 class AnimateError(ScenarioError):
@@ -209,8 +208,8 @@ def build_animation(
     boat_scale: float = 2.0,
     size_px: int = 480,
     follow_step_m: float = 0.0,
-) -> tuple[plt.Figure, animation.FuncAnimation]:
-    """The figure and FuncAnimation of a run (call ``anim.save``; close the figure after).
+) -> tuple[Figure, animation.FuncAnimation]:
+    """The figure and FuncAnimation of a run (call ``anim.save``).
 
     Parameters
     ----------
@@ -239,7 +238,7 @@ def build_animation(
     has_ref = bool(np.any(np.isfinite(result["x_d_m"])))
     lines = corridor_lines(result, float(corridor)) if corridor else []
 
-    fig = plt.figure(figsize=(size_px / 100, size_px / 100), dpi=100)
+    fig = new_figure((size_px / 100, size_px / 100), dpi=100)
     ax = fig.add_axes((0.11, 0.09, 0.86, 0.84))
     ins = fig.add_axes((0.70, 0.66, 0.26, 0.26))
     for a in (ax, ins):
@@ -369,14 +368,11 @@ def animate(
     result, summary = _read_run(run_dir)
     gif, mp4 = _outputs(run_dir, out)
     check_writable(gif.parent)
-    fig, anim = build_animation(result, summary, fps, speedup, max_frames, window_m, boat_scale)
+    _, anim = build_animation(result, summary, fps, speedup, max_frames, window_m, boat_scale)
     written = []
-    try:
-        _save(anim, gif, animation.PillowWriter(fps=fps))
-        written.append(gif)
-        if mp4 is not None:
-            _save(anim, mp4, animation.FFMpegWriter(fps=fps, bitrate=800))
-            written.append(mp4)
-    finally:
-        plt.close(fig)
+    _save(anim, gif, animation.PillowWriter(fps=fps))
+    written.append(gif)
+    if mp4 is not None:
+        _save(anim, mp4, animation.FFMpegWriter(fps=fps, bitrate=800))
+        written.append(mp4)
     return written

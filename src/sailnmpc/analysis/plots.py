@@ -1,4 +1,5 @@
-"""Figures like the paper's (Figs 10-14). Agg backend only; never ``plt.show()``.
+"""Figures like the paper's (Figs 10-14), drawn with matplotlib's object API (a
+:class:`~matplotlib.figure.Figure` on its own Agg canvas): no pyplot, no backend switch.
 
 Every function takes results and a path, writes one PNG and returns the path.
 """
@@ -7,31 +8,36 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from sailnmpc.core.angles import wrap_angles  # noqa: E402
-from sailnmpc.sim.log import Result  # noqa: E402
+from sailnmpc.core.angles import wrap_angles
+from sailnmpc.sim.log import Result
 
 
 def _wrap_deg(a: np.ndarray) -> np.ndarray:
     return np.degrees(wrap_angles(a))
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
+def new_figure(figsize: tuple[float, float], dpi: float | None = None) -> Figure:
+    """A figure attached to its own Agg canvas (nothing global is touched)."""
+    fig = Figure(figsize=figsize, dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
 def states_figure(result: Result, path: Path, title: str = "") -> Path:
     """Six panels like Fig. 11 (a-f): velocity, attitude, errors, sail/rudder, wind, rates."""
     t = result.t_s
-    fig, ax = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    fig = new_figure((11, 9))
+    ax = fig.subplots(3, 2, sharex=True)
     a = ax[0, 0]
     a.plot(t, result["u_mps"], label="u")
     a.plot(t, result["v_mps"], label="v")
@@ -87,7 +93,8 @@ def track_figure(
 ) -> Path:
     """Track in the horizontal plane (east right, north up), like Fig. 12; with the
     reference point's path and, for trajectories, the corridor of half-width d."""
-    fig, a = plt.subplots(figsize=(7, 7))
+    fig = new_figure((7, 7))
+    a = fig.subplots()
     a.plot(result["y_m"], result["x_m"], lw=1.0, label="boat")
     if np.any(np.isfinite(result["x_d_m"])):
         xd, yd = result["x_d_m"], result["y_d_m"]
@@ -113,7 +120,8 @@ def track_figure(
 def tracking_errors_figure(result: Result, path: Path, corridor_m: float | None = None) -> Path:
     """Along- and cross-track errors and position (like Fig. 13 b-c)."""
     t = result.t_s
-    fig, ax = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    fig = new_figure((10, 6))
+    ax = fig.subplots(2, 1, sharex=True)
     ax[0].plot(t, result["x_m"], label="x north (m)")
     ax[0].plot(t, result["y_m"], label="y east (m)")
     ax[0].plot(t, result["x_d_m"], "k--", lw=0.7, label="x_d, y_d")
@@ -133,7 +141,8 @@ def tracking_errors_figure(result: Result, path: Path, corridor_m: float | None 
 
 def compare_figure(results: dict[str, Result], path: Path, title: str = "") -> Path:
     """Three panels like Fig. 10: velocity, attitude and control errors of each controller."""
-    fig, ax = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    fig = new_figure((11, 9))
+    ax = fig.subplots(3, 2, sharex=True)
     for name, res in results.items():
         t = res.t_s
         ax[0, 0].plot(t, res["u_mps"], label=name)

@@ -7,8 +7,9 @@ import contextlib
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import IO, Any
 
 
 class OutputError(OSError):
@@ -46,6 +47,20 @@ def atomic_output_dir(out_dir: Path) -> Iterator[Path]:
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def atomic_write(path: Path, writer: Callable[[IO[Any]], Any], binary: bool) -> None:
+    """Write one file via a temporary file in the same directory, then ``os.replace``:
+    ``writer(fh)`` fills the open temporary file (text or ``binary``)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as fh:
+            writer(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 
 def check_writable(out_dir: Path) -> None:
