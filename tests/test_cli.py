@@ -221,3 +221,41 @@ def test_polar_command_rejects_bad_wind_speed(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "--wind-speed" in err and err.count("\n") == 1
     assert not (tmp_path / "p").exists()
+
+
+def test_run_set_equals_the_edited_file(scenario_file, tmp_path, capsys):
+    """``run --set`` goes through the same schema as a file: overriding two fields gives the
+    byte-identical log of a scenario file with those fields edited."""
+    edited = OPEN_LOOP.replace(
+        'kind = "paper-variable"', 'kind = "paper-variable"\nspeed_mps = 9.0'
+    )
+    edited = edited.replace("rudder_deg = 2.0", "rudder_deg = -3.0")
+    a, b = tmp_path / "a", tmp_path / "b"
+    base = scenario_file()
+    argv = ["run", str(base), "--out", str(a), "--quiet"]
+    assert main([*argv, "--set", "wind.speed_mps=9", "--set", "controller.rudder_deg=-3"]) == 0
+    assert main(["run", str(scenario_file(edited, "edited.toml")), "--out", str(b), "--quiet"]) == 0
+    assert (a / "timeseries.csv").read_bytes() == (b / "timeseries.csv").read_bytes()
+    summary = json.loads((a / "summary.json").read_text())
+    assert summary["scenario"]["wind"]["speed_mps"] == 9.0
+
+
+@pytest.mark.parametrize(
+    ("assignment", "words"),
+    [
+        ("guidance.k9=1", ["guidance.k9", "unknown key"]),
+        ("wind.speed_mps=-1", ["wind.speed_mps", "greater than or equal to 0"]),
+        ("wind.speed_mps=fast", ["wind.speed_mps", "valid number"]),
+        ("wind.speed_mps=1,2", ["--set wind.speed_mps", "one value"]),
+        ("wind.speed_mps", ["--set wind.speed_mps", "FIELD="]),
+    ],
+)
+@pytest.mark.parametrize("command", ["run", "compare"])
+def test_bad_set_gets_one_line_exit_2(command, assignment, words, tmp_path, capsys):
+    out = tmp_path / "out"
+    code = main([command, "paper-constant-wind", "--set", assignment, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    for w in words:
+        assert w in err, (w, err)
+    assert not out.exists()

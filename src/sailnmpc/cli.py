@@ -58,6 +58,20 @@ def _scenario_steps(scen: Any) -> int:
     return int(round(scen.scenario.duration_s / scen.scenario.sample_time_s))
 
 
+def _load(args: argparse.Namespace) -> tuple[Any, Path]:
+    """The scenario of ``run`` / ``compare`` with ``--set`` and ``--duration`` applied."""
+    from sailnmpc.campaign.edit import apply_overrides, parse_overrides
+    from sailnmpc.scenarios.build import load_scenario
+
+    scen, base = load_scenario(args.scenario)
+    scen = apply_overrides(scen, parse_overrides(args.set), f"{scen.scenario.name}[--set]")
+    if args.duration is not None:
+        scen = scen.model_copy(
+            update={"scenario": scen.scenario.model_copy(update={"duration_s": args.duration})}
+        )
+    return scen, base
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     from sailnmpc.scenarios.build import shipped_scenarios
     from sailnmpc.scenarios.schema import load_scenario_file
@@ -72,13 +86,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from sailnmpc.analysis import tables
     from sailnmpc.analysis.report import write_report
     from sailnmpc.api import run_to_dir
-    from sailnmpc.scenarios.build import load_scenario
 
-    scen, base = load_scenario(args.scenario)
-    if args.duration is not None:
-        scen = scen.model_copy(
-            update={"scenario": scen.scenario.model_copy(update={"duration_s": args.duration})}
-        )
+    scen, base = _load(args)
     out = Path(args.out or f"out/{scen.scenario.name}")
     check_writable(out)
     progress, bar = _progress(
@@ -109,16 +118,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from sailnmpc.analysis import plots, tables
     from sailnmpc.analysis.report import write_report
     from sailnmpc.api import simulate_scenario, summarize, write_run
-    from sailnmpc.scenarios.build import load_scenario
     from sailnmpc.sim.outputs import atomic_output_dir
 
-    scen, base = load_scenario(args.scenario)
+    scen, base = _load(args)
     if scen.compare is None:
         raise ScenarioError(f"{args.scenario}: compare: the scenario has no [compare] table")
-    if args.duration is not None:
-        scen = scen.model_copy(
-            update={"scenario": scen.scenario.model_copy(update={"duration_s": args.duration})}
-        )
     out = Path(args.out or f"out/{scen.scenario.name}-compare")
     check_writable(out)
     results, metrics, summaries = {}, {}, {}
@@ -188,6 +192,13 @@ def build_parser() -> argparse.ArgumentParser:
         )
         sp.add_argument("--out", help="output folder (default out/NAME)")
         sp.add_argument("--duration", type=float, help="override scenario.duration_s (s)")
+        sp.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="FIELD=VALUE",
+            help="override a scenario field, e.g. wind.speed_mps=10 (repeatable; as for sweep)",
+        )
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
         sp.set_defaults(fn=fn)
     sp = sub.add_parser("polar", help="speed polar and no-go zone")

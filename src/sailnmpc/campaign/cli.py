@@ -85,7 +85,7 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def spec_from_args(args: argparse.Namespace) -> Any:
     """The :class:`~sailnmpc.campaign.spec.CampaignSpec` an argparse namespace describes."""
-    from sailnmpc.campaign.edit import parse_assignment
+    from sailnmpc.campaign.edit import parse_overrides
     from sailnmpc.campaign.spec import build_campaign, load_campaign_file
 
     if args.capsize_deg is not None and not 0.0 < args.capsize_deg <= 180.0:
@@ -94,12 +94,7 @@ def spec_from_args(args: argparse.Namespace) -> Any:
     section = file_dir = None
     if file_path is not None:
         section, file_dir = load_campaign_file(file_path)
-    overrides = {}
-    for text in args.set:
-        path, values = parse_assignment(text, "--set")
-        if len(values) != 1:
-            raise ScenarioError(f"--set {path}: expected one value (got {len(values)})")
-        overrides[path] = values[0]
+    overrides = parse_overrides(args.set)
     if overrides:
         merged = dict(section.set) if section else {}
         merged.update(overrides)

@@ -1,6 +1,6 @@
-"""Campaign value syntax (``--vary`` / ``--rotate`` texts) and scenario editing: dotted-path
-assignment, whole-scenario rotation, run ids. Used by :mod:`sailnmpc.campaign.spec` and
-:mod:`sailnmpc.campaign.runner`.
+"""Campaign value syntax (``--vary`` / ``--rotate`` / ``--set`` texts) and scenario editing:
+dotted-path assignment, whole-scenario rotation, run ids. Used by :mod:`sailnmpc.campaign.spec`,
+:mod:`sailnmpc.campaign.runner` and by ``sailnmpc run | compare | sweep --set``.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ import math
 import re
 from typing import Any
 
+from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError
 
 # --------------------------------------------------------------------- value syntax
@@ -80,6 +81,18 @@ def parse_assignment(text: str, what: str) -> tuple[str, list[Any]]:
     if not sep or not path:
         raise ScenarioError(f"{what} {text}: expected FIELD=VALUES, e.g. wind.from_deg=0:360:45")
     return path, parse_values(values, f"{what} {path}")
+
+
+def parse_overrides(texts: list[str], what: str = "--set") -> dict[str, Any]:
+    """``FIELD=VALUE`` texts (one value each, syntax of :func:`parse_values`) -> {path: value};
+    a later text for the same path wins."""
+    overrides: dict[str, Any] = {}
+    for text in texts:
+        path, values = parse_assignment(text, what)
+        if len(values) != 1:
+            raise ScenarioError(f"{what} {path}: expected one value (got {len(values)})")
+        overrides[path] = values[0]
+    return overrides
 
 
 # ----------------------------------------------------------------- scenario editing
@@ -180,3 +193,17 @@ def drop_none(data: dict[str, Any]) -> dict[str, Any]:
         else:
             out[k] = v
     return out
+
+
+def apply_overrides(
+    scen: schema.Scenario, overrides: dict[str, Any], source: str
+) -> schema.Scenario:
+    """The scenario with the dotted-path ``overrides`` set, validated again by the one schema
+    (an unknown key or a bad value raises :class:`ScenarioError` naming ``source`` and the
+    field). No overrides: the scenario itself."""
+    if not overrides:
+        return scen
+    data = drop_none(scen.model_dump(mode="json"))
+    for path, value in overrides.items():
+        set_path(data, path, value, source)
+    return schema.parse_scenario(data, source)
