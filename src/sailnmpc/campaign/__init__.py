@@ -7,8 +7,9 @@ mismatch, run on a local process pool or a Dask cluster, aggregated into distrib
 >>> agg["distributions"]["legs.2.D_mean_m"]["p95"]  # doctest: +SKIP
 """
 
-from sailnmpc.campaign.runner import CampaignError, expand, run_campaign
-from sailnmpc.campaign.spec import CampaignSpec, RunSpec, Variation, build_campaign
+from sailnmpc.campaign.runner import run_campaign
+from sailnmpc.campaign.runs import expand
+from sailnmpc.campaign.spec import CampaignError, CampaignSpec, RunSpec, Variation, build_campaign
 
 __all__ = [
     "CampaignError",

@@ -11,7 +11,6 @@ raised have no ``summary.json`` and are tried again on resume.
 from __future__ import annotations
 
 import contextlib
-import itertools
 import json
 import multiprocessing
 import os
@@ -28,129 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from sailnmpc.campaign.aggregate import classify, is_done, record
-from sailnmpc.campaign.edit import (
-    drop_none,
-    format_value,
-    path_parts,
-    rotate_data,
-    run_id,
-    set_path,
-)
-from sailnmpc.campaign.spec import CampaignSpec, RunSpec
+from sailnmpc.campaign.runs import boat_of, expand
+from sailnmpc.campaign.spec import CampaignError, CampaignSpec, RunSpec
 from sailnmpc.scenarios import schema
-from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.outputs import check_writable
-
-
-class CampaignError(ScenarioError):
-    """A campaign that cannot run (bad options, a folder holding another campaign)."""
-
-
-# --------------------------------------------------------------------- expansion
-
-
-def _boat(section: Any) -> Any:
-    from sailnmpc.scenarios.build import boat_params
-
-    return boat_params(section)
-
-
-def _apply_mismatch(
-    data: dict[str, Any], nominal: schema.Scenario, path: str, factor: Any, src: str
-) -> None:
-    parts = path_parts(path)
-    if len(parts) != 2 or parts[0] != "boat":
-        raise ScenarioError(f"{src}: {path}: a mismatch names a boat field, e.g. boat.mass_kg")
-    if not isinstance(factor, int | float) or isinstance(factor, bool):
-        raise ScenarioError(f"{src}: {path}: the factor must be a number (got {factor!r})")
-    boat = _boat(nominal.boat)
-    if not hasattr(boat, parts[1]):
-        raise ScenarioError(f"{src}: {path}: unknown key")
-    set_path(data, path, float(getattr(boat, parts[1])) * float(factor), src)
-
-
-def _seed_data(data: dict[str, Any], seed: int) -> None:
-    data.setdefault("scenario", {})["seed"] = seed
-    wind = data.get("wind")
-    if isinstance(wind, dict):
-        wind.pop("seed", None)  # the campaign's seed drives the wind
-
-
-def expand(spec: CampaignSpec) -> list[RunSpec]:
-    """All runs of the campaign, each validated.
-
-    Parameters
-    ----------
-    spec : CampaignSpec
-        The campaign.
-
-    Returns
-    -------
-    list of RunSpec
-        The cartesian product of the variations' values (in order) times the seeds.
-
-    Raises
-    ------
-    ScenarioError
-        One line naming the option and the field, e.g. ``--vary wind.fromdeg=0:
-        wind.fromdeg: unknown key``.
-    """
-    keys = [v.key for v in spec.variations]
-    if len(set(keys)) != len(keys):
-        raise CampaignError("campaign: the same variation is given twice")
-    runs: list[RunSpec] = []
-    seen: set[str] = set()
-    for combo in itertools.product(*(v.values for v in spec.variations)):
-        for seed in spec.seeds:
-            run = _one_run(spec, dict(zip(keys, combo, strict=True)), combo, seed)
-            if run.run_id in seen:
-                raise CampaignError(f"campaign: two runs would be called {run.run_id}")
-            seen.add(run.run_id)
-            runs.append(run)
-    return runs
-
-
-def _one_run(spec: CampaignSpec, values: dict[str, Any], combo: tuple, seed: int) -> RunSpec:
-    data = json.loads(json.dumps(spec.scenario))
-    _seed_data(data, seed)
-    pending = []
-    for var, value in zip(spec.variations, combo, strict=True):
-        src = f"--{'vary' if var.kind == 'set' else var.kind} {var.path}={format_value(value)}"
-        if var.kind == "rotate":
-            src = f"--rotate {format_value(value)}"
-            if not isinstance(value, int | float) or isinstance(value, bool):
-                raise ScenarioError(f"{src}: the angle must be a number (deg)")
-            rotate_data(data, float(value), src)
-        elif var.kind == "set":
-            set_path(data, var.path, value, src)
-            schema.parse_scenario(drop_none(data), src)
-        else:
-            pending.append((var, value, src))
-    where = f"{spec.name}[{run_id(values, seed)}]"
-    final = nominal = schema.parse_scenario(drop_none(data), where)
-    controller_boat = None
-    if pending:
-        controller_boat = nominal.boat.model_dump(mode="json")
-        for var, value, src in pending:
-            _apply_mismatch(data, nominal, var.path, value, src)
-            schema.parse_scenario(drop_none(data), src)
-        final = schema.parse_scenario(drop_none(data), where)
-    for scen in (nominal, final):
-        try:
-            _boat(scen.boat)
-        except ScenarioError as err:
-            raise ScenarioError(f"{where}: {err}") from None
-    return RunSpec(
-        run_id=run_id(values, seed),
-        values=values,
-        seed=seed,
-        scenario=drop_none(final.model_dump(mode="json")),
-        base_dir=str(spec.base_dir),
-        controller_boat=controller_boat,
-        figures=spec.figures,
-        capsize_deg=spec.capsize_deg,
-    )
-
 
 # --------------------------------------------------------------------- one run
 
@@ -175,9 +55,6 @@ def execute_run(run: RunSpec) -> dict[str, Any]:
         ...}``; empty for ``error``). A failing run never raises: the exception becomes
         status ``error`` with its first line as message.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     from sailnmpc.api import summarize, write_run
     from sailnmpc.scenarios.build import build_setup
     from sailnmpc.sim.loop import simulate
@@ -186,7 +63,7 @@ def execute_run(run: RunSpec) -> dict[str, Any]:
         scen = schema.parse_scenario(run.scenario, run.run_id)
         ctrl_boat = None
         if run.controller_boat is not None:
-            ctrl_boat = _boat(schema.BoatSection.model_validate(run.controller_boat))
+            ctrl_boat = boat_of(schema.BoatSection.model_validate(run.controller_boat))
         setup = build_setup(scen, Path(run.base_dir), controller_boat=ctrl_boat)
         result = simulate(setup)
         summary = summarize(scen, result)

@@ -55,6 +55,10 @@ from sailnmpc.scenarios.schema import ScenarioError
 VariationKind = Literal["set", "rotate", "mismatch"]
 
 
+class CampaignError(ScenarioError):
+    """A campaign that cannot run (bad options, a folder holding another campaign)."""
+
+
 @dataclass(frozen=True)
 class Variation:
     """One campaign axis: ``key`` names it in run ids and tables (``rotate``, ``wind.from_deg``,
@@ -119,7 +123,7 @@ class CampaignSpec:
 # ------------------------------------------------------------------ campaign files
 
 
-class CampaignSection(schema._Strict):
+class CampaignSection(schema.StrictModel):
     """The ``[campaign]`` table of a campaign file (format in the module docstring)."""
 
     name: str = Field(default="", description="defaults to the file's stem")
@@ -138,7 +142,7 @@ class CampaignSection(schema._Strict):
     )
 
 
-class CampaignFile(schema._Strict):
+class CampaignFile(schema.StrictModel):
     campaign: CampaignSection
 
 
@@ -220,7 +224,7 @@ def build_campaign(
     -------
     CampaignSpec
         Validated base scenario (``[campaign.set]`` applied) and axes; the runs themselves are
-        validated by :func:`sailnmpc.campaign.runner.expand`.
+        validated by :func:`sailnmpc.campaign.runs.expand`.
     """
     from sailnmpc.scenarios.build import load_scenario
 

@@ -26,11 +26,13 @@ class ScenarioError(ValueError):
     """A scenario that cannot be used; ``str(err)`` is a one-line message."""
 
 
-class _Strict(BaseModel):
+class StrictModel(BaseModel):
+    """Base of every scenario section: unknown keys are errors, instances are frozen."""
+
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
-class ScenarioMeta(_Strict):
+class ScenarioMeta(StrictModel):
     name: str = Field(min_length=1)
     description: str = ""
     duration_s: PositiveFloat = 200.0
@@ -42,18 +44,18 @@ def _boat_model() -> type[BaseModel]:
     fields: dict[str, Any] = {"preset": (Literal["seagull"], "seagull")}
     for f in dataclasses.fields(BoatParams):
         fields[f.name] = (FiniteFloat | None, None)
-    return create_model("BoatSection", __base__=_Strict, **fields)
+    return create_model("BoatSection", __base__=StrictModel, **fields)
 
 
 BoatSection = _boat_model()
 
 
-class PlantSection(_Strict):
+class PlantSection(StrictModel):
     internal_step_s: PositiveFloat = 0.01
     method: Literal["rk4", "euler"] = "rk4"
 
 
-class InitialSection(_Strict):
+class InitialSection(StrictModel):
     """Initial state; missing fields are 0 (paper X0 = [0.5, 0, ...] is ``u_mps = 0.5``)."""
 
     u_mps: FiniteFloat = 0.0
@@ -68,7 +70,7 @@ class InitialSection(_Strict):
     rudder_deg: FiniteFloat = 0.0
 
 
-class LimitsSection(_Strict):
+class LimitsSection(StrictModel):
     """Table 1 constraints (degrees in the file)."""
 
     u_min_mps: NonNegFloat = 0.0
@@ -81,13 +83,13 @@ class LimitsSection(_Strict):
     rudder_rate_max_degps: PositiveFloat = 10.0
 
 
-class ConstantWindSection(_Strict):
+class ConstantWindSection(StrictModel):
     kind: Literal["constant"]
     speed_mps: NonNegFloat = 12.0
     from_deg: FiniteFloat = 0.0
 
 
-class PaperWindSection(_Strict):
+class PaperWindSection(StrictModel):
     """The paper's variable wind (Table 4): speed + sine + U(-1,1) noise, direction noise."""
 
     kind: Literal["paper-variable"]
@@ -100,7 +102,7 @@ class PaperWindSection(_Strict):
     seed: Annotated[int, Field(ge=0)] | None = None
 
 
-class CsvWindSection(_Strict):
+class CsvWindSection(StrictModel):
     kind: Literal["csv"]
     file: str = Field(min_length=1)
 
@@ -110,20 +112,20 @@ WindSection = Annotated[
 ]
 
 
-class OpenLoopStep(_Strict):
+class OpenLoopStep(StrictModel):
     t_s: NonNegFloat
     sail_deg: FiniteFloat
     rudder_deg: FiniteFloat
 
 
-class OpenLoopSection(_Strict):
+class OpenLoopSection(StrictModel):
     kind: Literal["open-loop"]
     sail_deg: FiniteFloat = 0.0
     rudder_deg: FiniteFloat = 0.0
     schedule: list[OpenLoopStep] | None = None
 
 
-class PidSection(_Strict):
+class PidSection(StrictModel):
     kind: Literal["pid"]
     kp_speed: FiniteFloat = 1e-4
     ki_speed: FiniteFloat = 0.0
@@ -138,7 +140,7 @@ Diag8 = Annotated[list[NonNegFloat], Field(min_length=8, max_length=8)]
 Diag2 = Annotated[list[NonNegFloat], Field(min_length=2, max_length=2)]
 
 
-class NmpcSection(_Strict):
+class NmpcSection(StrictModel):
     """NMPC settings; omitted weights take the paper's Table 4 values."""
 
     kind: Literal["nmpc"]
@@ -153,7 +155,7 @@ class NmpcSection(_Strict):
     nogo_resume: Literal["outside", "crossing"] = "outside"  # "crossing" = spec [A13] as written
 
 
-class MpcSection(_Strict):
+class MpcSection(StrictModel):
     """Linear MPC baseline; omitted weights take the paper's Table 2 MPC values."""
 
     kind: Literal["mpc"]
@@ -168,13 +170,13 @@ ControllerSection = Annotated[
 ]
 
 
-class Setpoint(_Strict):
+class Setpoint(StrictModel):
     t_s: NonNegFloat
     u_mps: NonNegFloat
     heading_deg: FiniteFloat
 
 
-class SetpointsSection(_Strict):
+class SetpointsSection(StrictModel):
     kind: Literal["setpoints"]
     schedule: list[Setpoint] = Field(min_length=1)
 
@@ -187,13 +189,13 @@ class SetpointsSection(_Strict):
         return v
 
 
-class Leg(_Strict):
+class Leg(StrictModel):
     duration_s: PositiveFloat
     speed_mps: NonNegFloat
     course_deg: FiniteFloat
 
 
-class TrajectorySection(_Strict):
+class TrajectorySection(StrictModel):
     kind: Literal["trajectory"]
     legs: list[Leg] = Field(min_length=1)
     start_x_m: FiniteFloat = 0.0
@@ -203,7 +205,7 @@ class TrajectorySection(_Strict):
 ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discriminator="kind")]
 
 
-class GuidanceSection(_Strict):
+class GuidanceSection(StrictModel):
     """Guidance parameters (paper Table 8; spec 5)."""
 
     lookahead_m: PositiveFloat = 3.0
@@ -226,7 +228,7 @@ class GuidanceSection(_Strict):
     polar_margin: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # U_max = margin * polar ([A15])
 
 
-class AnalysisSection(_Strict):
+class AnalysisSection(StrictModel):
     """Windows for the paper's tables: Table 3 steady state, phase settling (spec [A25])."""
 
     steady_from_s: NonNegFloat | None = None
@@ -234,13 +236,13 @@ class AnalysisSection(_Strict):
     leg_settle_s: NonNegFloat = 100.0  # trajectory legs: the settled part (x_e_settled_*)
 
 
-class CompareSection(_Strict):
+class CompareSection(StrictModel):
     """Controllers that ``sailnmpc compare`` runs side by side on this scenario."""
 
     controllers: list[ControllerSection] = Field(min_length=1)
 
 
-class Scenario(_Strict):
+class Scenario(StrictModel):
     """A whole validated scenario file."""
 
     scenario: ScenarioMeta
