@@ -64,23 +64,36 @@ def test_first_qp_is_bounded_and_follows_linear_prediction(mpc):
     assert np.all(np.abs(xs[:, 7]) <= math.radians(30) + 1e-7)
 
 
-def test_closed_loop_is_bounded_but_worse_than_nmpc(mpc):
-    """Scenario 1 setting for 25 s. The successive-linearisation MPC is the paper's weaker
-    baseline: here (spec 7.1 [V]) it squares the sail and settles tens of degrees off the
-    130 deg set-point, whereas the NMPC reaches it within 0.5 deg (test_nmpc)."""
+#: the mirror image about the wind axis (wind from north): u, x keep their sign, the lateral
+#: and rotational quantities (v, p, r, phi, psi, y, delta_s, delta_r) change it
+MIRROR = np.array([1.0, -1.0, -1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
+
+
+def _closed_loop(mpc: LinearMpcController, sign: float, steps: int) -> tuple[np.ndarray, list]:
     mpc.reset()
     plant = Plant(seagull(), Limits(), PlantConfig(sample_time_s=0.1))
     x = np.zeros(N_SIM_STATE)
-    x[S.U] = 0.5
-    ref = Reference(1.0, math.radians(130.0))
-    statuses = []
-    for k in range(250):
+    x[S.U], x[S.PSI] = 0.5, sign * math.radians(20.0)
+    ref = Reference(1.0, sign * math.radians(130.0))
+    states, statuses = [], []
+    for k in range(steps):
         cmd = mpc(0.1 * k, x, ref, WIND)
         statuses.append(cmd.status)
         assert np.all(np.abs(cmd.rates_radps) <= RATE_MAX + 1e-12)
         x = plant.step(x, cmd.rates_radps, WIND)
-    assert statuses.count("ok") >= 0.95 * len(statuses)
-    assert np.all(np.isfinite(x))
-    heading_err_deg = abs(math.degrees(x[S.PSI]) - 130.0)
-    assert heading_err_deg > 5.0  # honest: the linear MPC does not track the heading
-    assert abs(x[S.PHI]) < math.radians(25.5)
+        states.append(x.copy())
+    return np.array(states), statuses
+
+
+def test_closed_loop_is_mirror_symmetric_and_bounded(mpc):
+    """The boat, the wind (from north) and the MPC's cost and bounds are symmetric under the
+    reflection about the wind axis, so the successive-linearisation MPC (spec 7.1) steering to
+    -130 deg from -20 deg must sail the exact mirror image of the run to +130 deg from +20 deg
+    (to rounding), while the actuator-rate and roll bounds hold."""
+    port, port_status = _closed_loop(mpc, 1.0, 150)
+    starboard, starboard_status = _closed_loop(mpc, -1.0, 150)
+    assert port_status == starboard_status
+    assert port_status.count("ok") >= 0.95 * len(port_status)
+    np.testing.assert_allclose(starboard, port * MIRROR, rtol=0.0, atol=1e-9)
+    assert np.all(np.abs(port[:, S.PHI]) < math.radians(25.5))
+    assert np.ptp(port[:, S.PSI]) > math.radians(30.0)  # a real manoeuvre, not a still boat
