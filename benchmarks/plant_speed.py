@@ -13,8 +13,8 @@ import numpy as np
 from sailnmpc.codegen import BufferedFunction
 from sailnmpc.core.types import WindSample
 from sailnmpc.environment.wind import PaperVariableWind
-from sailnmpc.model.params import Limits, seagull
-from sailnmpc.model.plant import Plant, PlantConfig, build_sample_map
+from sailnmpc.model.params import Limits, PlantConfig, seagull
+from sailnmpc.model.plant import Plant, build_sample_map
 
 
 def samples_per_second(step, n: int = 20000) -> float:

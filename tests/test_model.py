@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from sailnmpc.core.state import N_SIM_STATE, S
 from sailnmpc.core.types import WindSample
 from sailnmpc.model.dynamics import CasadiMath, NumpyMath, casadi_rhs, control_rhs, forces, rhs
-from sailnmpc.model.params import BoatParams, Limits, seagull
-from sailnmpc.model.plant import Plant, PlantConfig, build_sample_map
+from sailnmpc.model.params import BoatParams, Limits, PlantConfig, seagull
+from sailnmpc.model.plant import Plant, build_sample_map
 
 CALM = WindSample(0.0, 0.0)
 

@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from sailnmpc.control.mpc import LinearMpcController, MpcSettings
+from sailnmpc.control.mpc import LinearMpcController
+from sailnmpc.control.settings import MpcSettings
 from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
 from sailnmpc.core.types import Reference, WindSample
 from sailnmpc.model.dynamics import NumpyMath, control_rhs
-from sailnmpc.model.params import Limits, seagull
-from sailnmpc.model.plant import Plant, PlantConfig
+from sailnmpc.model.params import Limits, PlantConfig, seagull
+from sailnmpc.model.plant import Plant
 
 WIND = WindSample(12.0, 0.0)
 RATE_MAX = math.radians(10.0)

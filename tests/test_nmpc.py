@@ -20,8 +20,8 @@ from sailnmpc.core.angles import heading_reference
 from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
 from sailnmpc.core.types import Reference, WindSample
 from sailnmpc.model.dynamics import NumpyMath, rhs
-from sailnmpc.model.params import Limits, seagull
-from sailnmpc.model.plant import Plant, PlantConfig
+from sailnmpc.model.params import Limits, PlantConfig, seagull
+from sailnmpc.model.plant import Plant
 
 WIND = WindSample(12.0, 0.0)
 #: paper Table 2 NMPC weights (spec 4.2)

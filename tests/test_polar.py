@@ -13,8 +13,8 @@ from sailnmpc.analysis.polar_output import print_polar_table, write_polar
 from sailnmpc.core.state import S
 from sailnmpc.core.types import WindSample, rate_towards
 from sailnmpc.model.dynamics import NumpyMath, rhs
-from sailnmpc.model.params import Limits, seagull
-from sailnmpc.model.plant import Plant, PlantConfig
+from sailnmpc.model.params import Limits, PlantConfig, seagull
+from sailnmpc.model.plant import Plant
 from sailnmpc.model.polar import Polar, compute_polar
 
 

@@ -51,6 +51,7 @@ from pydantic import Field, ValidationError
 from sailnmpc.campaign.edit import drop_none, parse_assignment, parse_values, set_path
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError
+from sailnmpc.scenarios.sections import StrictModel
 
 VariationKind = Literal["set", "rotate", "mismatch"]
 
@@ -123,7 +124,7 @@ class CampaignSpec:
 # ------------------------------------------------------------------ campaign files
 
 
-class CampaignSection(schema.StrictModel):
+class CampaignSection(StrictModel):
     """The ``[campaign]`` table of a campaign file (format in the module docstring)."""
 
     name: str = Field(default="", description="defaults to the file's stem")
@@ -142,7 +143,7 @@ class CampaignSection(schema.StrictModel):
     )
 
 
-class CampaignFile(schema.StrictModel):
+class CampaignFile(StrictModel):
     campaign: CampaignSection
 
 

@@ -20,11 +20,11 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from sailnmpc.control.settings import MpcSettings
 from sailnmpc.core.angles import heading_reference
 from sailnmpc.core.state import CONTROL_STATE, N_CTRL_STATE, N_INPUT, S
 from sailnmpc.core.types import Command, Reference, WindSample
@@ -32,51 +32,6 @@ from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
 _NX, _NU, _NS = N_CTRL_STATE, N_INPUT, 2  # slacks per stage: xi_u, xi_phi
-
-
-@dataclass(frozen=True)
-class MpcSettings:
-    """Linear-MPC tuning (SI units, rad).
-
-    Parameters
-    ----------
-    horizon : int
-        Prediction horizon N (paper: 30).
-    sample_time_s : float
-        Discretisation step T (s).
-    P, Q, R : tuple of float
-        Diagonal weights of Eq. (5) (defaults: paper Table 2 MPC,
-        P = diag(25, 10, 0, 0, 5, 10, 0, 10), Q = diag(0, 1e-4),
-        R = diag(5, 0, 0, 0, 0, 10, 0, 10)).
-    slack_linear, slack_quadratic : float
-        Exact-penalty weights rho1, rho2 of the soft u and phi bounds (spec [A12]).
-    qp_solver : str
-        ``"qpoases"`` or ``"osqp"`` (CasADi ``conic`` plugins).
-    """
-
-    horizon: int = 30
-    sample_time_s: float = 0.1
-    P: tuple[float, ...] = (25.0, 10.0, 0.0, 0.0, 5.0, 10.0, 0.0, 10.0)
-    Q: tuple[float, ...] = (0.0, 1e-4)
-    R: tuple[float, ...] = (5.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 10.0)
-    slack_linear: float = 10.0
-    slack_quadratic: float = 1e3
-    qp_solver: str = "qpoases"
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.horizon, int) or self.horizon < 1:
-            raise ValueError(f"controller.horizon: must be an integer >= 1, got {self.horizon!r}")
-        if not self.sample_time_s > 0:
-            raise ValueError("controller.sample_time_s: must be > 0")
-        for name, n in (("P", _NX), ("Q", _NU), ("R", _NX)):
-            vals = tuple(float(v) for v in getattr(self, name))
-            if len(vals) != n or any(not math.isfinite(v) or v < 0 for v in vals):
-                raise ValueError(f"controller.{name}: expected {n} finite weights >= 0")
-            object.__setattr__(self, name, vals)
-        if self.slack_linear < 0 or self.slack_quadratic <= 0:
-            raise ValueError("controller.slack_*: need slack_linear >= 0, slack_quadratic > 0")
-        if self.qp_solver not in ("qpoases", "osqp"):
-            raise ValueError("controller.qp_solver: expected 'qpoases' or 'osqp'")
 
 
 def _qp_options(name: str) -> dict:

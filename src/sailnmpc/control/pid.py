@@ -13,32 +13,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
+from sailnmpc.control.settings import PidGains
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import S
 from sailnmpc.core.types import Command, Reference, WindSample, rate_towards
 from sailnmpc.model.dynamics import NumpyMath, apparent_wind
 from sailnmpc.model.params import BoatParams, Limits
-
-
-@dataclass(frozen=True)
-class PidGains:
-    """Gains of the two loops (paper Table 2): speed in rad per m/s, heading in rad/rad."""
-
-    kp_speed: float = 1e-4
-    ki_speed: float = 0.0
-    kd_speed: float = 0.0
-    kp_heading: float = 0.6
-    ki_heading: float = 0.0
-    kd_heading: float = 0.0
-    sail_mode: str = "sheet"
-
-    def __post_init__(self) -> None:
-        if self.sail_mode not in ("sheet", "direct"):
-            raise ValueError("controller.sail_mode: expected 'sheet' or 'direct'")
 
 
 class PidController:

@@ -141,3 +141,21 @@ class Limits:
                 raise ValueError(f"limits.{f.name}: expected a finite value >= 0, got {value!r}")
         if self.u_max_mps <= self.u_min_mps:
             raise ValueError("limits.u_max_mps: must exceed u_min_mps")
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Integration settings: control sample ``sample_time_s`` (s), RK4 sub-step (s), and
+    the integrator (``"rk4"`` or ``"euler"``)."""
+
+    sample_time_s: float = 0.1
+    internal_step_s: float = 0.01
+    method: str = "rk4"
+
+    def __post_init__(self) -> None:
+        if not self.sample_time_s > 0:
+            raise ValueError("scenario.sample_time_s: must be > 0")
+        if not self.internal_step_s > 0:
+            raise ValueError("plant.internal_step_s: must be > 0")
+        if self.method not in ("rk4", "euler"):
+            raise ValueError("plant.method: expected 'rk4' or 'euler'")

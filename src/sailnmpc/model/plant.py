@@ -13,8 +13,6 @@ ranges by the end of the sample.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 
@@ -22,27 +20,9 @@ from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.core.state import N_INPUT, N_SIM_STATE, S
 from sailnmpc.core.types import WindSample
 from sailnmpc.model.dynamics import casadi_rhs
-from sailnmpc.model.params import BoatParams, Limits
+from sailnmpc.model.params import BoatParams, Limits, PlantConfig
 
 _DS, _DR = int(S.DS), int(S.DR)
-
-
-@dataclass(frozen=True)
-class PlantConfig:
-    """Integration settings: control sample ``sample_time_s`` (s), RK4 sub-step (s), and
-    the integrator (``"rk4"`` or ``"euler"``)."""
-
-    sample_time_s: float = 0.1
-    internal_step_s: float = 0.01
-    method: str = "rk4"
-
-    def __post_init__(self) -> None:
-        if not self.sample_time_s > 0:
-            raise ValueError("scenario.sample_time_s: must be > 0")
-        if not self.internal_step_s > 0:
-            raise ValueError("plant.internal_step_s: must be > 0")
-        if self.method not in ("rk4", "euler"):
-            raise ValueError("plant.method: expected 'rk4' or 'euler'")
 
 
 def build_sample_map(bp: BoatParams, dt: float, substeps: int, method: str = "rk4") -> ca.Function:

@@ -12,12 +12,13 @@ from typing import Any
 
 import numpy as np
 
+from sailnmpc.control.settings import PidGains
 from sailnmpc.core.state import N_SIM_STATE, S
 from sailnmpc.core.types import Controller, Reference, ReferenceSource, WindSample
 from sailnmpc.environment.wind import ConstantWind, CsvWind, PaperVariableWind, WindModel
-from sailnmpc.model.params import BOAT_PRESETS, BoatParams, Limits
-from sailnmpc.model.plant import Plant, PlantConfig
-from sailnmpc.scenarios import schema
+from sailnmpc.model.params import BOAT_PRESETS, BoatParams, Limits, PlantConfig
+from sailnmpc.model.plant import Plant
+from sailnmpc.scenarios import schema, sections
 from sailnmpc.sim.loop import Setup
 
 
@@ -32,18 +33,8 @@ def boat_params(section: Any) -> BoatParams:
 
 def limits(section: schema.LimitsSection) -> Limits:
     """Table 1 limits in SI/rad."""
-    r = math.radians
     try:
-        return Limits(
-            u_min_mps=section.u_min_mps,
-            u_max_mps=section.u_max_mps,
-            roll_max_rad=r(section.roll_max_deg),
-            no_go_half_rad=r(section.no_go_half_deg),
-            sail_max_rad=r(section.sail_max_deg),
-            rudder_max_rad=r(section.rudder_max_deg),
-            sail_rate_max_radps=r(section.sail_rate_max_degps),
-            rudder_rate_max_radps=r(section.rudder_rate_max_degps),
-        )
+        return sections.build(Limits, section)
     except ValueError as err:
         raise schema.ScenarioError(str(err)) from None
 
@@ -126,10 +117,9 @@ def controller(section: Any, scen: schema.Scenario, boat: BoatParams, lim: Limit
             sched = [(0.0, math.radians(section.sail_deg), math.radians(section.rudder_deg))]
         return OpenLoopController(sched, lim, dt)
     if isinstance(section, schema.PidSection):
-        from sailnmpc.control.pid import PidController, PidGains
+        from sailnmpc.control.pid import PidController
 
-        gains = PidGains(**section.model_dump(exclude={"kind"}))
-        return PidController(gains, boat, lim, dt)
+        return PidController(sections.build(PidGains, section), boat, lim, dt)
     if isinstance(section, schema.NmpcSection):
         from sailnmpc.scenarios.controller_build import nmpc_controller
 
@@ -157,11 +147,7 @@ def build_setup(
         plant = Plant(
             boat,
             lim,
-            PlantConfig(
-                sample_time_s=scen.scenario.sample_time_s,
-                internal_step_s=scen.plant.internal_step_s,
-                method=scen.plant.method,
-            ),
+            sections.build(PlantConfig, scen.plant, sample_time_s=scen.scenario.sample_time_s),
         )
     except ValueError as err:
         raise schema.ScenarioError(str(err)) from None

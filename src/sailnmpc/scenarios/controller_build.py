@@ -3,18 +3,15 @@ schema does not import the NLP machinery)."""
 
 from __future__ import annotations
 
+from sailnmpc.control.settings import MpcSettings
 from sailnmpc.core.types import Controller
 from sailnmpc.model.params import BoatParams, Limits
-from sailnmpc.scenarios import schema
+from sailnmpc.scenarios import schema, sections
 from sailnmpc.scenarios.schema import ScenarioError
 
 #: paper Table 4 / 8 NMPC weights (spec 4.2), used when a scenario omits them
 PAPER_NMPC_P = (5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0)
 PAPER_NMPC_Q = (0.0, 1e-4)
-#: paper Table 2 MPC weights (spec 7.1)
-PAPER_MPC_P = (25.0, 10.0, 0.0, 0.0, 5.0, 10.0, 0.0, 10.0)
-PAPER_MPC_Q = (0.0, 1e-4)
-PAPER_MPC_R = (5.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 10.0)
 
 
 def nmpc_controller(
@@ -50,17 +47,12 @@ def nmpc_controller(
 def mpc_controller(
     section: schema.MpcSection, boat: BoatParams, lim: Limits, dt: float
 ) -> Controller:
-    """The linear-MPC baseline of a ``kind = "mpc"`` table (Table 2 MPC weights unless given)."""
-    from sailnmpc.control.mpc import LinearMpcController, MpcSettings
+    """The linear-MPC baseline of a ``kind = "mpc"`` table (Table 2 MPC weights by default,
+    :class:`~sailnmpc.control.settings.MpcSettings`)."""
+    from sailnmpc.control.mpc import LinearMpcController
 
     try:
-        settings = MpcSettings(
-            horizon=section.horizon,
-            sample_time_s=dt,
-            P=tuple(section.P) if section.P is not None else PAPER_MPC_P,
-            Q=tuple(section.Q) if section.Q is not None else PAPER_MPC_Q,
-            R=tuple(section.R) if section.R is not None else PAPER_MPC_R,
-        )
+        settings = sections.build(MpcSettings, section, sample_time_s=dt)
         return LinearMpcController(boat, lim, settings)
     except ValueError as err:
         raise ScenarioError(str(err).splitlines()[0]) from None

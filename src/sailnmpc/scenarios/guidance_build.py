@@ -7,7 +7,7 @@ import math
 
 from sailnmpc.core.types import ReferenceSource
 from sailnmpc.model.params import BoatParams, Limits
-from sailnmpc.scenarios import schema
+from sailnmpc.scenarios import schema, sections
 from sailnmpc.scenarios.schema import ScenarioError
 
 
@@ -29,26 +29,7 @@ def trajectory_guidance(
 
     g = scen.guidance
     try:
-        params = GuidanceParams(
-            lookahead_m=g.lookahead_m,
-            corridor_m=g.corridor_m,
-            overshoot_rad=math.radians(g.overshoot_deg),
-            k1=g.k1,
-            k2=g.k2,
-            k3=g.k3,
-            k4=g.k4,
-            u_min_mps=g.u_min_mps,
-            no_go_half_rad=lim.no_go_half_rad,
-            min_tack_interval_s=g.min_tack_interval_s,
-            tack_lead_s=g.tack_lead_s,
-            corner_tack_s=g.corner_tack_s,
-            corner_lead_s=g.corner_lead_s,
-            corner_plan_s=g.corner_plan_s,
-            tack_duration_s=g.tack_duration_s,
-            los_lead_s=g.los_lead_s,
-            denom_eps_m2=g.denom_eps_m2,
-            zigzag_speed_floor=g.zigzag_speed_floor,
-        )
+        params = sections.build(GuidanceParams, g, no_go_half_rad=lim.no_go_half_rad)
         legs = [
             Leg(leg.duration_s, leg.speed_mps, math.radians(leg.course_deg)) for leg in ref.legs
         ]

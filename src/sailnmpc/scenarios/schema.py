@@ -13,9 +13,12 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
+from pydantic import BaseModel, Field, ValidationError, create_model, field_validator
 
-from sailnmpc.model.params import BoatParams
+from sailnmpc.control.settings import MpcSettings, PidGains
+from sailnmpc.guidance.los import GuidanceParams
+from sailnmpc.model.params import BoatParams, Limits, PlantConfig
+from sailnmpc.scenarios.sections import StrictModel, section_model
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -24,12 +27,6 @@ NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 
 class ScenarioError(ValueError):
     """A scenario that cannot be used; ``str(err)`` is a one-line message."""
-
-
-class StrictModel(BaseModel):
-    """Base of every scenario section: unknown keys are errors, instances are frozen."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
 class ScenarioMeta(StrictModel):
@@ -50,9 +47,13 @@ def _boat_model() -> type[BaseModel]:
 BoatSection = _boat_model()
 
 
-class PlantSection(StrictModel):
-    internal_step_s: PositiveFloat = 0.01
-    method: Literal["rk4", "euler"] = "rk4"
+PlantSection = section_model(
+    PlantConfig,
+    "PlantSection",
+    exclude=("sample_time_s",),
+    constraints={"internal_step_s": PositiveFloat, "method": Literal["rk4", "euler"]},
+    doc="Plant integration (:class:`~sailnmpc.model.params.PlantConfig`).",
+)
 
 
 class InitialSection(StrictModel):
@@ -70,17 +71,27 @@ class InitialSection(StrictModel):
     rudder_deg: FiniteFloat = 0.0
 
 
-class LimitsSection(StrictModel):
-    """Table 1 constraints (degrees in the file)."""
+def _angle(lo_open: bool, hi: float, hi_open: bool) -> Any:
+    lo = {"gt": 0.0} if lo_open else {"ge": 0.0}
+    up = {"lt": hi} if hi_open else {"le": hi}
+    return Annotated[float, Field(allow_inf_nan=False, **lo, **up)]
 
-    u_min_mps: NonNegFloat = 0.0
-    u_max_mps: PositiveFloat = 3.0
-    roll_max_deg: Annotated[float, Field(gt=0.0, le=90.0, allow_inf_nan=False)] = 25.0
-    no_go_half_deg: Annotated[float, Field(ge=0.0, lt=90.0, allow_inf_nan=False)] = 45.0
-    sail_max_deg: Annotated[float, Field(gt=0.0, le=90.0, allow_inf_nan=False)] = 90.0
-    rudder_max_deg: Annotated[float, Field(gt=0.0, le=60.0, allow_inf_nan=False)] = 30.0
-    sail_rate_max_degps: PositiveFloat = 10.0
-    rudder_rate_max_degps: PositiveFloat = 10.0
+
+LimitsSection = section_model(
+    Limits,
+    "LimitsSection",
+    constraints={
+        "u_min_mps": NonNegFloat,
+        "u_max_mps": PositiveFloat,
+        "roll_max_deg": _angle(True, 90.0, False),
+        "no_go_half_deg": _angle(False, 90.0, True),
+        "sail_max_deg": _angle(True, 90.0, False),
+        "rudder_max_deg": _angle(True, 60.0, False),
+        "sail_rate_max_degps": PositiveFloat,
+        "rudder_rate_max_degps": PositiveFloat,
+    },
+    doc="Table 1 constraints (degrees in the file; :class:`~sailnmpc.model.params.Limits`).",
+)
 
 
 class ConstantWindSection(StrictModel):
@@ -125,17 +136,6 @@ class OpenLoopSection(StrictModel):
     schedule: list[OpenLoopStep] | None = None
 
 
-class PidSection(StrictModel):
-    kind: Literal["pid"]
-    kp_speed: FiniteFloat = 1e-4
-    ki_speed: FiniteFloat = 0.0
-    kd_speed: FiniteFloat = 0.0
-    kp_heading: FiniteFloat = 0.6
-    ki_heading: FiniteFloat = 0.0
-    kd_heading: FiniteFloat = 0.0
-    sail_mode: Literal["sheet", "direct"] = "sheet"
-
-
 Diag8 = Annotated[list[NonNegFloat], Field(min_length=8, max_length=8)]
 Diag2 = Annotated[list[NonNegFloat], Field(min_length=2, max_length=2)]
 
@@ -155,15 +155,30 @@ class NmpcSection(StrictModel):
     nogo_resume: Literal["outside", "crossing"] = "outside"  # "crossing" = spec [A13] as written
 
 
-class MpcSection(StrictModel):
-    """Linear MPC baseline; omitted weights take the paper's Table 2 MPC values."""
-
-    kind: Literal["mpc"]
-    horizon: Annotated[int, Field(ge=1, le=500)] = 30
-    P: Diag8 | None = None
-    Q: Diag2 | None = None
-    R: Diag8 | None = None
-
+PidSection = section_model(
+    PidGains,
+    "PidSection",
+    kind="pid",
+    constraints={"sail_mode": Literal["sheet", "direct"]},
+    doc="PID baseline (:class:`~sailnmpc.control.settings.PidGains`).",
+)
+MpcSection = section_model(
+    MpcSettings,
+    "MpcSection",
+    kind="mpc",
+    exclude=("sample_time_s",),
+    constraints={
+        "horizon": Annotated[int, Field(ge=1, le=500)],
+        "P": Diag8,
+        "Q": Diag2,
+        "R": Diag8,
+        "slack_linear": NonNegFloat,
+        "slack_quadratic": PositiveFloat,
+        "qp_solver": Literal["qpoases", "osqp"],
+    },
+    doc="Linear MPC baseline (:class:`~sailnmpc.control.settings.MpcSettings`; the paper's "
+    "Table 2 MPC weights by default).",
+)
 
 ControllerSection = Annotated[
     OpenLoopSection | PidSection | NmpcSection | MpcSection, Field(discriminator="kind")
@@ -205,27 +220,26 @@ class TrajectorySection(StrictModel):
 ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discriminator="kind")]
 
 
-class GuidanceSection(StrictModel):
-    """Guidance parameters (paper Table 8; spec 5)."""
-
-    lookahead_m: PositiveFloat = 3.0
-    corridor_m: PositiveFloat = 10.0
-    overshoot_deg: NonNegFloat = 5.0
-    k1: NonNegFloat = 0.1
-    k2: NonNegFloat = 0.1
-    k3: NonNegFloat = 0.1
-    k4: NonNegFloat = 0.05
-    u_min_mps: NonNegFloat = 0.3
-    min_tack_interval_s: NonNegFloat = 10.0
-    tack_lead_s: NonNegFloat = 3.0  # anticipate the tack (a deviation); 0 = paper's rule
-    corner_tack_s: NonNegFloat = 0.0  # final tack towards the path before a corner; 0 = paper
-    corner_lead_s: NonNegFloat = 0.0  # steer by the next leg this long before a corner; 0 = paper
-    corner_plan_s: NonNegFloat = 0.0  # plan the arrival tack this long before a corner; 0 = off
-    tack_duration_s: PositiveFloat = 15.0  # the planner's tack: cross-track rate reversal time
-    zigzag_speed_floor: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # x U_max; 0 = paper
-    los_lead_s: NonNegFloat = 0.0  # LOS on y_e predicted this far ahead (s); 0 = paper
-    denom_eps_m2: PositiveFloat = 1e-3  # guard of the singular curve of the speed law ([A14])
-    polar_margin: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # U_max = margin * polar ([A15])
+GuidanceSection = section_model(
+    GuidanceParams,
+    "GuidanceSection",
+    floats=NonNegFloat,  # GuidanceParams: every number is >= 0
+    exclude=("no_go_half_rad",),  # the no-go zone of [limits] (spec [A2])
+    constraints={
+        "lookahead_m": PositiveFloat,
+        "corridor_m": PositiveFloat,
+        "u_min_mps": PositiveFloat,
+        "tack_duration_s": PositiveFloat,
+        "denom_eps_m2": PositiveFloat,
+        "zigzag_cos_min": Annotated[float, Field(gt=0.0, le=1.0)],
+        "zigzag_speed_floor": Annotated[float, Field(ge=0.0, lt=1.0)],
+        "zigzag_entry": Literal["heading", "los"],
+    },
+    extra={"polar_margin": (Annotated[float, Field(gt=0.0, le=1.0)], 0.9)},  # spec [A15]
+    doc="Guidance (paper Table 8; spec 5): the fields of "
+    ":class:`~sailnmpc.guidance.los.GuidanceParams`, angles in degrees, and ``polar_margin``, "
+    "the fraction of the polar speed demanded at most (U_max = margin * polar, spec [A15]).",
+)
 
 
 class AnalysisSection(StrictModel):
