@@ -7,7 +7,7 @@ Angles are radians, clockwise from north; wind directions are the direction the 
 from __future__ import annotations
 
 import math
-from typing import overload
+from typing import Any, overload
 
 import numpy as np
 
@@ -35,7 +35,7 @@ def in_no_go(heading_rad: float, wind_from_rad: float, half_rad: float) -> bool:
 def in_no_go(heading_rad: np.ndarray, wind_from_rad: np.ndarray, half_rad: float) -> np.ndarray: ...
 
 
-def in_no_go(heading_rad, wind_from_rad, half_rad):  # type: ignore[no-untyped-def]
+def in_no_go(heading_rad: Any, wind_from_rad: Any, half_rad: float) -> Any:
     """True iff the heading lies inside the no-go zone, ``|wrap(heading - psi_tw)| < half``
     (spec [A2]; ``half`` is psi_zone / 2, rad).
 

@@ -106,7 +106,7 @@ def section_model(
     given = dict(constraints or {})
     fields: dict[str, Any] = {}
     if kind is not None:
-        fields["kind"] = (Literal[kind], ...)  # type: ignore[valid-type]
+        fields["kind"] = (Literal[kind], ...)
     for f in dataclasses.fields(cls):
         if f.name in exclude:
             continue
