@@ -10,9 +10,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sailnmpc.core.state import N_SIM_STATE, S
+from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
 from sailnmpc.core.types import WindSample
-from sailnmpc.model.dynamics import CasadiMath, NumpyMath, casadi_rhs, control_rhs, forces, rhs
+from sailnmpc.model.dynamics import (
+    CasadiMath,
+    FloatMath,
+    NumpyMath,
+    casadi_rhs,
+    control_rhs,
+    forces,
+    kinematics,
+    rhs,
+)
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig, seagull
 from sailnmpc.model.plant import Plant, build_sample_map
 
@@ -154,9 +163,28 @@ def test_numpy_and_casadi_agree(
     assert f_np.shape == (N_SIM_STATE,)
     assert np.all(np.isfinite(f_np)) and np.all(np.isfinite(f_ca))
     assert np.all(np.abs(f_np - f_ca) <= 1e-10 * np.maximum(1.0, np.abs(f_np)))
-    xc = [x[i] for i in (0, 1, 2, 3, 4, 5, 8, 9)]
+    xc = [x[i] for i in CONTROL_STATE]
     fc = control_rhs(NumpyMath, xc, list(w), vw, wf, bp)
-    np.testing.assert_allclose(fc, f_np[[0, 1, 2, 3, 4, 5, 8, 9]], rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(fc, f_np[list(CONTROL_STATE)], rtol=0.0, atol=1e-12)
+
+
+def test_control_state_is_the_simulation_state_without_position() -> None:
+    assert list(CONTROL_STATE) == [s for s in S if s not in (S.X, S.Y)]
+    assert N_SIM_STATE == 10 and len(CONTROL_STATE) == 8
+
+
+@given(st.floats(-3.0, 3.0), st.floats(-1.0, 1.0), st.floats(-0.5, 0.5), st.floats(-7.0, 7.0))
+@settings(max_examples=50, deadline=None)
+def test_kinematics_on_floats_equal_the_model_rows(u, v, phi, psi) -> None:
+    """The guidance's float kinematics (paper Eq. 2) are the model's rows (math vs NumPy
+    trigonometry: equal to rounding)."""
+    bp = seagull()
+    x = np.zeros(N_SIM_STATE)
+    x[S.U], x[S.V], x[S.P], x[S.R], x[S.PHI], x[S.PSI] = u, v, 0.01, -0.02, phi, psi
+    f = rhs(NumpyMath, x, [0.0, 0.0], 10.0, 0.3, bp)
+    got = kinematics(FloatMath, (u, v, 0.01, -0.02), phi, psi)
+    expected = [f[S.PHI], f[S.PSI], f[S.X], f[S.Y]]
+    np.testing.assert_allclose(np.array(got, dtype=float), expected, rtol=1e-14, atol=1e-15)
 
 
 def test_casadi_symbolic_rhs_matches_function(bp: BoatParams) -> None:
