@@ -3,6 +3,7 @@ CasADi ``conic`` path, usable multipliers, clean failure on an infeasible QP."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,14 +11,27 @@ import pytest
 
 from sailnmpc.control.nmpc.conic_qp import ConicQp
 from sailnmpc.control.nmpc.hpipm_qp import HpipmQp
+from sailnmpc.control.nmpc.options import Fallback, HpipmMode, HpipmOptions, RtiOptions
+from sailnmpc.control.nmpc.problem import X0, Param
 from sailnmpc.control.nmpc.rti import RtiSolver
 from sailnmpc.control.nmpc.solvers import IpoptSolver
+from sailnmpc.core.status import SolveStatus
 from sailnmpc.sim.loop import simulate
 from tests.test_rti import _nmpc, _setup
 
 #: tolerances of a fully converged HPIPM solve (relative IPM form: all residuals checked)
-TIGHT = {"mode": "speed", "warm_start": False, "iter_max": 100}
-TIGHT.update(tol_comp=1e-11, tol_stat=1e-11, tol_eq=1e-11, tol_ineq=1e-11)
+TIGHT = HpipmOptions(
+    mode=HpipmMode.SPEED,
+    warm_start=False,
+    iter_max=100,
+    tol_comp=1e-11,
+    tol_stat=1e-11,
+    tol_eq=1e-11,
+    tol_ineq=1e-11,
+)
+#: the same in HPIPM's ``speed_abs`` mode
+TIGHT_ABS = dataclasses.replace(TIGHT, mode=HpipmMode.SPEED_ABS)
+NO_FALLBACK = RtiOptions(fallback=Fallback.NONE)
 
 
 @pytest.fixture(scope="module")
@@ -37,12 +51,14 @@ def points():
     pts = [rec[0], rec[len(rec) // 2], rec[-1]]
     w, p = rec[0]
     active = p.copy()
-    active[0] = tr.limits.u_max_mps + 0.3  # x0 faster than u_max
-    active[5] = active[9] = active[11] + 0.2  # heading (and its reference) inside the no-go
-    active[12] = 1.0  # zone, no-go constraint on
+    x0 = active[X0]  # a view
+    x0[0] = tr.limits.u_max_mps + 0.3  # x0 faster than u_max
+    # heading (and its reference) inside the no-go zone, no-go constraint on
+    x0[5] = active[Param.PSI_REF] = active[Param.WIND_FROM] + 0.2
+    active[Param.NOGO_ON] = 1.0
     w, p = rec[-1]
     rolled = p.copy()
-    rolled[4] = tr.limits.roll_max_rad + math.radians(3.0)  # x0 heeled beyond 25 deg
+    rolled[X0][4] = tr.limits.roll_max_rad + math.radians(3.0)  # x0 heeled beyond 25 deg
     return tr, pts, (rec[0][0], active), (w, rolled)
 
 
@@ -50,9 +66,9 @@ def _compare(tr, ubw, w, p):
     """Steps of the direct driver (converged) and of CasADi conic + qpOASES (exact active
     set, the NLP's shared slacks) from ``w``; returns both and the driver."""
     w = np.clip(w, tr.lbw, ubw)
-    new = HpipmQp(tr, ubw, **TIGHT)
+    new = HpipmQp(tr, ubw, options=TIGHT)
     ok_new, w_new = new.step(w, p)
-    ok_ref, w_ref = ConicQp(tr, ubw, "qpoases", 1e-6, True, {"printLevel": "none"}).step(w, p)
+    ok_ref, w_ref = ConicQp(tr, ubw, "qpoases", 1e-6, True).step(w, p)
     assert ok_new and ok_ref
     return w, w_new, w_ref, new
 
@@ -74,9 +90,9 @@ def test_step_with_active_slacks(points):
         w, w_new, w_ref, new = _compare(tr, ubw, w, p)
         assert np.max(np.abs(w_new - w_ref)) <= 1e-5 * np.max(np.abs(w_ref - w))
         assert np.all(tr.slacks(w_ref)[:, slot].max(axis=0) > 1e-3), "slacks not active"
-        sa, sb = new._lay["src_sa"], new._lay["src_sb"]  # (ls, us) of two-sided rows
+        sa, sb = new._lay.slack.src, new._lay.slack_b.src  # (ls, us) of two-sided rows
         assert np.max(np.minimum(new.sol[sa], new.sol[sb])[sa != sb]) < 1e-9
-        lam_lg = new._lay["sol_off"]["lam_lg"]  # no-go row: its infinite lower side is masked
+        lam_lg = new._lay.sol_off["lam_lg"]  # no-go row: its infinite lower side is masked
         assert all(new.sol[lam_lg[k] + 2] == 0.0 for k in range(1, tr.horizon + 1))
 
 
@@ -89,9 +105,9 @@ def test_fixed_point_multipliers_are_ipopts(points):
     ref = IpoptSolver(tr).solve(p, w0)
     assert ref.success
     rows = np.ones(tr.n_g, dtype=bool)
-    rows[8 + 13 * np.arange(tr.horizon) + 8 + 4] = p[12] != 0.0
+    rows[8 + 13 * np.arange(tr.horizon) + 8 + 4] = p[Param.NOGO_ON] != 0.0
     for extra in ({"comp_dual_sol_eq": 1}, {}):
-        qp = HpipmQp(tr, tr.ubw, **{**TIGHT, "mode": "speed_abs", **extra})
+        qp = HpipmQp(tr, tr.ubw, options=dataclasses.replace(TIGHT_ABS, **extra))
         ok, w_new = qp.step(ref.w, p)
         assert ok and np.max(np.abs(w_new - ref.w)) < 1e-5
         lam, scale, check = qp.multipliers(tr.n_g), np.max(np.abs(ref.lam_g)), rows.copy()
@@ -109,16 +125,16 @@ def test_infeasible_qp_fails_cleanly(points):
     tr, pts, _, _ = points
     w, p = pts[-1]
     bad = p.copy()
-    bad[4], bad[2] = math.radians(40.0), 1.0  # 40 deg heel, rolling further at 1 rad/s
+    bad[X0][4], bad[X0][2] = math.radians(40.0), 1.0  # 40 deg heel, rolling on at 1 rad/s
     qp = HpipmQp(tr, tr.ubw)
     ok, w_new = qp.step(np.clip(w, tr.lbw, tr.ubw), bad)
     assert not ok and not qp.stats["success"] and qp.stats["return_status"] != "success"
     assert w_new.shape == w.shape
     ok, _ = qp.step(np.clip(w, tr.lbw, tr.ubw), p)
     assert ok and qp.stats["success"]
-    res = RtiSolver(tr, fallback="none").solve(bad, w)
-    assert res.status == "qpfail" and not res.success
-    assert RtiSolver(tr, fallback="none").solve(bad, w, soft=True).success
+    res = RtiSolver(tr, NO_FALLBACK).solve(bad, w)
+    assert res.status is SolveStatus.QPFAIL and not res.success
+    assert RtiSolver(tr, NO_FALLBACK).solve(bad, w, soft=True).success
 
 
 def test_exact_hessian_blocks_are_the_lagrangian_hessian(points):
@@ -131,7 +147,7 @@ def test_exact_hessian_blocks_are_the_lagrangian_hessian(points):
     w0, p = pts[1]
     ref = IpoptSolver(tr).solve(p, w0)
     assert ref.success
-    qp = HpipmQp(tr, tr.ubw, exact_hessian=True, **{**TIGHT, "mode": "speed_abs"})
+    qp = HpipmQp(tr, tr.ubw, options=TIGHT_ABS, exact_hessian=True)
     ok, w_new = qp.step(ref.w, p, ref.lam_g)
     assert ok and np.max(np.abs(w_new[tr.idx_u[0]] - ref.w[tr.idx_u[0]])) < 1e-6
     assert qp.clipped > 0  # the Lagrangian Hessian is indefinite here: clipping is needed
@@ -145,9 +161,9 @@ def test_exact_hessian_blocks_are_the_lagrangian_hessian(points):
     for k in (1, tr.horizon // 2, tr.horizon - 1):
         xk, uk = tr.idx_x[k], tr.idx_u[k]
         nu, nx = len(uk), len(xk)
-        r_blk = buf[lay["off"]["R"][k] : lay["off"]["R"][k] + nu * nu].reshape(nu, nu, order="F")
-        s_blk = buf[lay["off"]["S"][k] : lay["off"]["S"][k] + nu * nx].reshape(nu, nx, order="F")
-        q_blk = buf[lay["off"]["Q"][k] : lay["off"]["Q"][k] + nx * nx].reshape(nx, nx, order="F")
+        r_blk = buf[lay.off["R"][k] : lay.off["R"][k] + nu * nu].reshape(nu, nu, order="F")
+        s_blk = buf[lay.off["S"][k] : lay.off["S"][k] + nu * nx].reshape(nu, nx, order="F")
+        q_blk = buf[lay.off["Q"][k] : lay.off["Q"][k] + nx * nx].reshape(nx, nx, order="F")
         scale = np.max(np.abs(h[np.ix_(xk, xk)]))
         assert np.allclose(r_blk, h[np.ix_(uk, uk)] + eps * np.eye(nu), atol=1e-9 * scale)
         assert np.allclose(s_blk, h[np.ix_(uk, xk)], atol=1e-9 * scale)

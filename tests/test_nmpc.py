@@ -9,15 +9,19 @@ import pytest
 from scipy.optimize import fsolve
 
 from sailnmpc.control.nmpc import (
+    Backend,
+    Integrator,
+    IpoptOptions,
     IpoptSolver,
     NmpcController,
-    NmpcSettings,
+    NmpcProblem,
+    SolverOptions,
     Transcription,
-    make_solver,
     nogo_active,
 )
 from sailnmpc.core.angles import heading_reference
 from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
+from sailnmpc.core.status import SolveStatus
 from sailnmpc.core.types import Reference, WindSample
 from sailnmpc.model.dynamics import NumpyMath, rhs
 from sailnmpc.model.params import Limits, PlantConfig, seagull
@@ -28,6 +32,8 @@ WIND = WindSample(12.0, 0.0)
 TABLE2 = {"P": (1, 0, 0, 0, 5, 16, 0, 0), "Q": (0.01, 1e-4), "R": (5, 0, 0, 0, 15, 25, 0, 0)}
 ROLL_MAX_DEG = 25.0
 RATE_MAX = math.radians(10.0)
+#: the reference back-end, converged every sample
+IPOPT = SolverOptions(backend=Backend.IPOPT)
 
 
 def _trim(psi: float, delta_s: float) -> np.ndarray:
@@ -49,7 +55,7 @@ def _trim(psi: float, delta_s: float) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def table2_controller() -> NmpcController:
-    return NmpcController(seagull(), Limits(), NmpcSettings(**TABLE2))
+    return NmpcController(seagull(), Limits(), NmpcProblem(**TABLE2), IPOPT)
 
 
 def _closed_loop(ctl: NmpcController, seconds: float, psi_d_deg: float = 130.0):
@@ -67,26 +73,9 @@ def _closed_loop(ctl: NmpcController, seconds: float, psi_d_deg: float = 130.0):
     return np.array(states), cmds
 
 
-def test_settings_validation_names_the_field():
-    with pytest.raises(ValueError, match="controller.integrator"):
-        NmpcSettings(integrator="midpoint")
-    with pytest.raises(ValueError, match="controller.P"):
-        NmpcSettings(P=(1.0, 2.0))
-    with pytest.raises(ValueError, match="controller.horizon"):
-        NmpcSettings(horizon=0)
-
-
-def test_unknown_solver_raises_naming_controller_solver():
-    tr = Transcription(seagull(), Limits(), NmpcSettings(horizon=3))
-    with pytest.raises(ValueError, match="controller.solver"):
-        make_solver("snopt", tr)
-    with pytest.raises(ValueError, match="controller.solver"):
-        NmpcController(seagull(), Limits(), NmpcSettings(horizon=3, solver="nope"))
-
-
 def test_problem_dimensions_and_hard_bounds():
     n = 5
-    tr = Transcription(seagull(), Limits(), NmpcSettings(horizon=n))
+    tr = Transcription(seagull(), Limits(), NmpcProblem(horizon=n))
     assert tr.n_w == 8 * (n + 1) + 2 * n + 3 * n
     assert tr.n_g == 8 + n * (8 + 5)
     # hard actuator bounds of Table 1 on every stage k >= 1 and every input
@@ -100,7 +89,7 @@ def test_problem_dimensions_and_hard_bounds():
 
 
 def test_gauss_newton_residual_reproduces_objective():
-    tr = Transcription(seagull(), Limits(), NmpcSettings(horizon=4, integrator="rk4"))
+    tr = Transcription(seagull(), Limits(), NmpcProblem(horizon=4, integrator=Integrator.RK4))
     rng = np.random.default_rng(1)
     f_obj = tr.functions
     import casadi as ca
@@ -117,7 +106,7 @@ def test_gauss_newton_residual_reproduces_objective():
 def test_trimmed_equilibrium_with_matching_reference_is_optimal_at_zero_cost():
     x_eq = _trim(math.radians(90.0), math.radians(-40.0))  # beam reach, wind from port
     assert 0.3 < x_eq[0] < 3.0 and abs(x_eq[4]) < math.radians(25)
-    st = NmpcSettings(horizon=10, P=(1, 0, 0, 0, 0, 16, 0, 0), R=(1, 0, 0, 0, 0, 16, 0, 0))
+    st = NmpcProblem(horizon=10, P=(1, 0, 0, 0, 0, 16, 0, 0), R=(1, 0, 0, 0, 0, 16, 0, 0))
     tr = Transcription(seagull(), Limits(), st)
     p = tr.parameters(x_eq, x_eq[0], x_eq[5], WIND.speed_mps, WIND.from_rad, 1.0)
     w_eq = tr.pack(np.tile(x_eq, (11, 1)), np.zeros((10, 2)))
@@ -135,7 +124,7 @@ def test_trimmed_equilibrium_with_matching_reference_is_optimal_at_zero_cost():
 
 
 def test_shift_moves_every_stage_one_sample_forward():
-    tr = Transcription(seagull(), Limits(), NmpcSettings(horizon=6))
+    tr = Transcription(seagull(), Limits(), NmpcProblem(horizon=6))
     rng = np.random.default_rng(0)
     xs, us, sl = rng.normal(size=(7, 8)), rng.normal(size=(6, 2)), rng.random((6, 3))
     w = tr.pack(xs, us, sl)
@@ -180,21 +169,22 @@ def test_first_step_respects_bounds_and_warm_start(table2_controller):
 
 
 def test_failed_solve_falls_back_to_shifted_plan():
-    ctl = NmpcController(seagull(), Limits(), NmpcSettings(horizon=10, **TABLE2))
+    ctl = NmpcController(seagull(), Limits(), NmpcProblem(horizon=10, **TABLE2), IPOPT)
     x = np.zeros(N_SIM_STATE)
     x[S.U] = 0.5
     ref = Reference(1.0, math.radians(130.0))
     ctl(0.0, x, ref, WIND)
     _, us_prev = ctl.last_plan
-    ctl.solver = IpoptSolver(ctl.transcription, max_iter=1)  # cannot converge
+    ctl.solver = IpoptSolver(ctl.transcription, IpoptOptions(max_iter=1))  # cannot converge
     x1 = Plant(seagull(), Limits(), PlantConfig()).step(x, us_prev[0], WIND)
     cmd = ctl(0.1, x1, ref, WIND)
-    assert cmd.status.startswith("fallback:maxiter")
+    assert cmd.status is SolveStatus.FALLBACK and not cmd.status.usable
+    assert cmd.word.startswith("fallback:maxiter+")
     assert np.allclose(cmd.rates_radps, us_prev[1])
     # no plan at all: zero rates, no exception
     ctl.reset()
     cmd = ctl(0.0, x, ref, WIND)
-    assert cmd.status.startswith("fallback") and np.all(cmd.rates_radps == 0.0)
+    assert cmd.status is SolveStatus.FALLBACK and np.all(cmd.rates_radps == 0.0)
 
 
 def test_closed_loop_reaches_heading_within_roll_bound(table2_controller):
@@ -204,13 +194,15 @@ def test_closed_loop_reaches_heading_within_roll_bound(table2_controller):
     assert heading_err.max() < 0.5
     assert np.degrees(np.abs(states[:, S.PHI])).max() <= ROLL_MAX_DEG + 0.02
     assert abs(states[-1, S.U] - 1.0) < 0.05
-    assert all(c.status in ("ok", "acceptable", "soft") for c in cmds)
+    assert all(c.status.usable for c in cmds)
     assert all(np.all(np.abs(c.rates_radps) <= RATE_MAX + 1e-12) for c in cmds)
 
 
 def test_rk4_prediction_model_also_steers_to_heading():
-    ctl = NmpcController(seagull(), Limits(), NmpcSettings(integrator="rk4", **TABLE2))
+    ctl = NmpcController(
+        seagull(), Limits(), NmpcProblem(integrator=Integrator.RK4, **TABLE2), IPOPT
+    )
     states, cmds = _closed_loop(ctl, 20.0)
     assert np.degrees(np.abs(states[-20:, S.PSI] - math.radians(130.0))).max() < 2.0
     assert np.degrees(np.abs(states[:, S.PHI])).max() <= ROLL_MAX_DEG + 0.05
-    assert sum(c.status.startswith("fallback") for c in cmds) == 0
+    assert sum(c.status is SolveStatus.FALLBACK for c in cmds) == 0

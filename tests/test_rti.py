@@ -8,13 +8,17 @@ import numpy as np
 import pytest
 
 from sailnmpc.analysis.metrics import constraint_violations
-from sailnmpc.control.nmpc.rti import RESCUED, RtiSolver
+from sailnmpc.control.nmpc.options import Fallback, Hessian, QpSolver, RtiOptions
+from sailnmpc.control.nmpc.problem import Param
+from sailnmpc.control.nmpc.rti import RtiSolver
 from sailnmpc.control.nmpc.solvers import IpoptSolver
 from sailnmpc.core.angles import wrap_angles
+from sailnmpc.core.status import SolveStatus
 from sailnmpc.scenarios.build import build_setup, limits, load_scenario
 from sailnmpc.sim.loop import simulate
 
 DURATION_S = 25.0
+NO_FALLBACK = RtiOptions(fallback=Fallback.NONE)
 
 
 def _setup(duration: float = DURATION_S):
@@ -29,9 +33,9 @@ def _nmpc(setup):
     return getattr(setup.controller, "inner", setup.controller)
 
 
-def _stage_cost(res, settings) -> float:
+def _stage_cost(res, problem) -> float:
     """Eq. (5) stage cost summed over the logged samples (same for both back-ends)."""
-    p, q = settings.P, settings.Q
+    p, q = problem.P, problem.Q
     e_psi = wrap_angles(res["psi_rad"] - res["psi_ref_rad"])
     c = p[0] * (res["u_mps"] - res["u_ref_mps"]) ** 2 + p[4] * res["phi_rad"] ** 2
     c += p[5] * e_psi**2 + q[0] * res["omega_s_radps"] ** 2 + q[1] * res["omega_r_radps"] ** 2
@@ -46,10 +50,12 @@ def runs():
     for name in ("ipopt", "rti", "rti-conic"):
         scen, setup = _setup()
         tr = _nmpc(setup).transcription
-        if name == "rti":
+        if name == "ipopt":
+            _nmpc(setup).solver = IpoptSolver(tr)
+        elif name == "rti":
             _nmpc(setup).solver = RtiSolver(tr)
         elif name == "rti-conic":
-            _nmpc(setup).solver = RtiSolver(tr, qp_solver="conic-hpipm", hessian="gauss-newton")
+            _nmpc(setup).solver = RtiSolver(tr, RtiOptions(qp_solver=QpSolver.CONIC_HPIPM))
         out[name] = (scen, setup, simulate(setup))
     return out
 
@@ -98,8 +104,8 @@ def test_closed_loop_matches_ipopt(runs):
     _, setup, ref = runs["ipopt"]
     _, _, rti = runs["rti"]
     _assert_same_loop(rti, ref, angle_deg=1.0, u_mps=0.02)
-    settings = _nmpc(setup).settings
-    c_ref, c_rti = _stage_cost(ref, settings), _stage_cost(rti, settings)
+    problem = _nmpc(setup).problem
+    c_ref, c_rti = _stage_cost(ref, problem), _stage_cost(rti, problem)
     assert abs(c_rti - c_ref) <= 0.02 * c_ref
 
 
@@ -110,8 +116,8 @@ def test_direct_hpipm_matches_conic_path(runs):
     _, setup, new = runs["rti"]
     _, _, old = runs["rti-conic"]
     _assert_same_loop(new, old, angle_deg=0.5, u_mps=0.01)
-    settings = _nmpc(setup).settings
-    c_new, c_old = _stage_cost(new, settings), _stage_cost(old, settings)
+    problem = _nmpc(setup).problem
+    c_new, c_old = _stage_cost(new, problem), _stage_cost(old, problem)
     assert abs(c_new - c_old) <= 1e-3 * c_old
     assert set(new.status_words()) == set(old.status_words()) == {"ok"}
 
@@ -137,11 +143,11 @@ def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
     tr, p, w0 = first_sample
     ref = IpoptSolver(tr).solve(p, w0)
     assert ref.success
-    hessian = "exact" if qp_solver.endswith("-exact") else "gauss-newton"
-    qp_solver = qp_solver.removesuffix("-exact")
-    rti = RtiSolver(tr, qp_solver=qp_solver, fallback="none", hessian=hessian)
+    hessian = Hessian.EXACT if qp_solver.endswith("-exact") else Hessian.GAUSS_NEWTON
+    qp = QpSolver(qp_solver.removesuffix("-exact"))
+    rti = RtiSolver(tr, RtiOptions(qp_solver=qp, fallback=Fallback.NONE, hessian=hessian))
     res = rti.solve(p, ref.w, lam_g0=ref.lam_g)
-    assert res.status == "ok" and res.iterations == 1
+    assert res.status is SolveStatus.OK and res.iterations == 1
     assert np.max(np.abs(res.w - ref.w)) < tol
     assert np.max(np.abs(res.w[tr.idx_u[0]] - ref.w[tr.idx_u[0]])) < 1e-6
     assert res.cost == pytest.approx(ref.cost, rel=1e-6)
@@ -150,8 +156,8 @@ def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
 def test_cold_start_iterates_to_the_ipopt_cost(first_sample):
     tr, p, w0 = first_sample
     ref = IpoptSolver(tr).solve(p, w0)
-    res = RtiSolver(tr, fallback="none").solve(p, w0)
-    assert res.status == "ok" and res.iterations > 1
+    res = RtiSolver(tr, NO_FALLBACK).solve(p, w0)
+    assert res.status is SolveStatus.OK and res.iterations > 1
     assert res.cost == pytest.approx(ref.cost, rel=1e-3)
     assert np.max(np.abs(res.w[tr.idx_u[0]] - ref.w[tr.idx_u[0]])) < 1e-2
 
@@ -161,9 +167,9 @@ def test_nan_parameter_falls_back_with_bounded_input(first_sample):
     controller's own fallback still applies a bounded input."""
     tr, p, w0 = first_sample
     bad = p.copy()
-    bad[10] = math.nan  # wind speed
-    res = RtiSolver(tr, fallback="none").solve(bad, w0)
-    assert not res.success and res.status == "qpfail"
+    bad[Param.WIND_SPEED] = math.nan
+    res = RtiSolver(tr, NO_FALLBACK).solve(bad, w0)
+    assert not res.success and res.status is SolveStatus.QPFAIL
 
 
 class _BrokenQp:
@@ -178,10 +184,10 @@ class _BrokenQp:
 
 def test_failed_qp_is_rescued_by_ipopt(first_sample):
     tr, p, w0 = first_sample
-    solver = RtiSolver(tr, fallback="ipopt-always")
+    solver = RtiSolver(tr, RtiOptions(fallback=Fallback.IPOPT_ALWAYS))
     solver._qps = {k: _BrokenQp(v) for k, v in solver._qps.items()}
     res = solver.solve(p, w0)
-    assert res.status == RESCUED and res.success
+    assert res.status is SolveStatus.RESCUED and res.success
     u0 = res.w[tr.idx_u[0]]
     assert np.all(np.abs(u0) <= tr.rate_max + 1e-9)
     assert solver.counters["rejected"] == 1 and solver.counters["rescued"] == 1
@@ -192,31 +198,14 @@ def test_controller_fallback_without_ipopt():
     every applied rate stays within Table 1."""
     scen, setup = _setup(3.0)
     ctrl = _nmpc(setup)
-    solver = RtiSolver(ctrl.transcription, fallback="none")
+    solver = RtiSolver(ctrl.transcription, NO_FALLBACK)
     ctrl.solver = solver
     x = setup.initial_state
     wind = setup.wind.at(0.0)
     cmd0 = ctrl(0.0, x, setup.reference(0.0, x, wind), wind)
-    assert cmd0.status == "ok"
+    assert cmd0.status is SolveStatus.OK
     solver._qps = {k: _BrokenQp(v) for k, v in solver._qps.items()}
     cmd1 = ctrl(0.1, x, setup.reference(0.1, x, wind), wind)
-    assert cmd1.status.startswith("fallback:")
+    assert cmd1.status is SolveStatus.FALLBACK and cmd1.word == "fallback:qpfail+qpfail"
     assert np.all(np.isfinite(cmd1.rates_radps))
     assert np.all(np.abs(cmd1.rates_radps) <= ctrl.transcription.rate_max + 1e-12)
-
-
-def test_solver_names_build_the_matching_back_end():
-    """``controller.solver`` and ``controller.rti_iterations`` reach the back-end; a bad
-    iteration count is a one-line scenario error naming the field."""
-    from sailnmpc.scenarios.schema import ScenarioError
-    from tests.paper_helpers import edited
-
-    for name, exact in (("rti", False), ("rti-exact", True)):
-        scen = edited("paper-constant-wind", controller={"solver": name, "rti_iterations": 3})
-        solver = _nmpc(build_setup(scen)).solver
-        assert isinstance(solver, RtiSolver)
-        assert bool(solver.exact) == exact and solver.max_iter == 3
-    with pytest.raises(ScenarioError, match="rti_iterations"):
-        edited("paper-constant-wind", controller={"rti_iterations": 0})
-    with pytest.raises(ValueError, match="hessian"):
-        RtiSolver(_nmpc(build_setup(edited("paper-constant-wind"))).transcription, hessian="bfgs")

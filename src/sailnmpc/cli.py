@@ -30,7 +30,7 @@ def _progress(total: int, quiet: bool, label: str, dt: float = 0.1) -> tuple[Cal
     import numpy as np
     from tqdm import tqdm
 
-    from sailnmpc.analysis.metrics import USABLE_STATUSES
+    from sailnmpc.core.status import word_usable
     from sailnmpc.sim.log import Col
 
     bar = tqdm(total=total, desc=label, unit="step", leave=False, file=sys.stderr)
@@ -41,7 +41,7 @@ def _progress(total: int, quiet: bool, label: str, dt: float = 0.1) -> tuple[Cal
         if k % 50 == 49 or k == total - 1:
             bar.update(k + 1 - bar.n)
             codes = log.data[counted["rows"] : k + 1, Col.STATUS].astype(int)
-            bad = [i for i, w in enumerate(log.statuses) if w not in USABLE_STATUSES]
+            bad = [i for i, w in enumerate(log.statuses) if not word_usable(w)]
             counted["failures"] += int(np.isin(codes, bad).sum())
             counted["rows"] = k + 1
             failures = counted["failures"]

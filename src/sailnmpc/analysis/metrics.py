@@ -16,15 +16,11 @@ import numpy as np
 
 from sailnmpc.core.angles import in_no_go
 from sailnmpc.core.angles import wrap_angles as _wrap
+from sailnmpc.core.status import word_usable
 from sailnmpc.model.params import Limits
 from sailnmpc.sim.log import Result
 
 _TOL = 1e-9
-#: controller statuses whose applied input came from a successful optimisation: "ok",
-#: IPOPT's "acceptable" level, "soft" (solved with every soft constraint relaxed, spec [A12])
-#: and "fallback-ipopt" (a rejected real-time step replaced by a full IPOPT solve).
-#: Anything else ("fallback:...", "maxiter", ...) applied the shifted previous plan: a failure.
-USABLE_STATUSES = frozenset({"ok", "acceptable", "soft", "fallback-ipopt"})
 
 
 def _stats(values: np.ndarray, prefix: str, unit: str) -> dict[str, float]:
@@ -101,7 +97,7 @@ def basic_metrics(result: Result, lim: Limits, nogo_tol_rad: float = 0.0) -> dic
     counts: dict[str, int] = {}
     for w in words:
         counts[w] = counts.get(w, 0) + 1
-    failures = sum(n for w, n in counts.items() if w not in USABLE_STATUSES)
+    failures = sum(n for w, n in counts.items() if not word_usable(w))
     out: dict[str, Any] = {
         "steps": len(result),
         "completed": result.termination == "completed",

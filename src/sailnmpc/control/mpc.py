@@ -27,6 +27,7 @@ import numpy as np
 from sailnmpc.control.settings import MpcSettings
 from sailnmpc.core.angles import heading_reference
 from sailnmpc.core.state import CONTROL_STATE, N_CTRL_STATE, N_INPUT, S
+from sailnmpc.core.status import SolveStatus
 from sailnmpc.core.types import Command, Reference, WindSample
 from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
@@ -195,9 +196,10 @@ class LinearMpcController:
         iters = int(stats.get("iter_count", 0) or 0) if stats else 0
         w = np.asarray(sol["x"]).ravel() if sol is not None else None
         if ok and w is not None and np.all(np.isfinite(w)):
-            plan, status, cost = w, "ok", float(sol["f"])
+            plan, status, detail, cost = w, SolveStatus.OK, "", float(sol["f"])
         else:
-            plan, status, cost = fallback, f"fallback:{word if word != 'ok' else 'nan'}", math.nan
+            plan, status, cost = fallback, SolveStatus.FALLBACK, math.nan
+            detail = word if word != "ok" else "nan"
         if plan is None:
             rates = np.zeros(_NU)
             self._plan, self.last_plan = None, None
@@ -209,6 +211,7 @@ class LinearMpcController:
         return Command(
             rates_radps=rates,
             status=status,
+            detail=detail,
             solve_time_s=elapsed,
             iterations=iters,
             cost=cost,

@@ -19,19 +19,21 @@ import math
 
 import numpy as np
 
+from sailnmpc.core.settings import setting
 from sailnmpc.core.state import S
 from sailnmpc.core.types import Command, Controller, Reference, WindSample
 
 
 @dataclasses.dataclass(frozen=True)
 class SpeedIntegral:
-    """Gain ``k_i`` (1/s), correction bound ``c_max`` (m/s), integration band (m/s) and the
-    set-point jump (m/s) that resets the correction."""
+    """Gain ``k_i`` (1/s; 0 disables the correction, the paper's loop), correction bound
+    ``c_max`` (m/s), integration band (m/s) and the set-point jump (m/s) that resets the
+    correction."""
 
-    gain_per_s: float = 0.05
-    max_correction_mps: float = 0.15
-    band_mps: float = 0.1
-    reset_jump_mps: float = 0.05
+    gain_per_s: float = setting(0.1, ge=0.0)
+    max_correction_mps: float = setting(0.15, ge=0.0)
+    band_mps: float = setting(0.1, gt=0.0)
+    reset_jump_mps: float = setting(0.05, ge=0.0)
 
 
 class OffsetFreeSpeed:

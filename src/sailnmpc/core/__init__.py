@@ -1,2 +1,2 @@
-"""The ground floor: value types, protocols, state indices and angle helpers shared by every
-layer. Imports nothing else from :mod:`sailnmpc`."""
+"""The ground floor: value types, protocols, state indices, angle helpers and the solve
+status shared by every layer. Imports nothing else from :mod:`sailnmpc`."""

@@ -17,6 +17,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from sailnmpc.core.status import SolveStatus, status_word
+
 
 @dataclass(frozen=True)
 class WindSample:
@@ -53,14 +55,22 @@ class Command:
     """Actuator-rate command for one sample plus solver diagnostics.
 
     ``rates_radps`` is ``[omega_s, omega_r]`` (rad/s), held over the sample (zero-order hold).
-    ``status`` is ``"ok"`` on success, otherwise a short word (``"fallback"``, ``"maxiter"``...).
+    ``status`` says whether the solve is usable (:class:`~sailnmpc.core.status.SolveStatus`);
+    ``detail`` names the failed attempts of a :attr:`~SolveStatus.FALLBACK` (e.g.
+    ``"maxiter+infeasible"``); :attr:`word` is what the log records.
     """
 
     rates_radps: np.ndarray
-    status: str = "ok"
+    status: SolveStatus = SolveStatus.OK
     solve_time_s: float = 0.0
     iterations: int = 0
     cost: float = math.nan
+    detail: str = ""
+
+    @property
+    def word(self) -> str:
+        """The logged status word, e.g. ``"ok"`` or ``"fallback:maxiter+infeasible"``."""
+        return status_word(self.status, self.detail)
 
 
 @runtime_checkable

@@ -8,35 +8,21 @@ from sailnmpc.core.types import Controller
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios import schema, sections
 from sailnmpc.scenarios.schema import ScenarioError
-
-#: paper Table 4 / 8 NMPC weights (spec 4.2), used when a scenario omits them
-PAPER_NMPC_P = (5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0)
-PAPER_NMPC_Q = (0.0, 1e-4)
+from sailnmpc.scenarios.sections import CheckedSection
 
 
 def nmpc_controller(
-    section: schema.NmpcSection, boat: BoatParams, lim: Limits, dt: float
+    section: CheckedSection, boat: BoatParams, lim: Limits, dt: float
 ) -> Controller:
-    """The NMPC of a ``kind = "nmpc"`` table (paper Table 4 weights unless given)."""
+    """The NMPC of a ``kind = "nmpc"`` table: its problem (paper Table 4 weights unless
+    given; sample time ``dt`` s) and its ``[controller.solver]`` options, wrapped in the
+    offset-free speed loop unless ``speed_integral_per_s = 0``."""
     from sailnmpc.control.nmpc.controller import NmpcController
-    from sailnmpc.control.nmpc.transcription import NmpcSettings
+    from sailnmpc.control.nmpc.options import SolverOptions
+    from sailnmpc.control.nmpc.problem import NmpcProblem
 
-    p = tuple(section.P) if section.P is not None else PAPER_NMPC_P
-    try:
-        settings = NmpcSettings(
-            horizon=section.horizon,
-            sample_time_s=dt,
-            P=p,
-            Q=tuple(section.Q) if section.Q is not None else PAPER_NMPC_Q,
-            R=tuple(section.R) if section.R is not None else p,
-            integrator=section.integrator,
-            solver=section.solver,
-            rti_iterations=section.rti_iterations,
-            nogo_resume=section.nogo_resume,
-        )
-        nmpc = NmpcController(boat, lim, settings)
-    except ValueError as err:
-        raise ScenarioError(str(err).splitlines()[0]) from None
+    problem = sections.build(NmpcProblem, section, sample_time_s=dt)
+    nmpc = NmpcController(boat, lim, problem, sections.build(SolverOptions, section.solver))
     if section.speed_integral_per_s > 0.0:
         from sailnmpc.control.offset import OffsetFreeSpeed, SpeedIntegral
 

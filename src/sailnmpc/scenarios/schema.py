@@ -13,12 +13,22 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field, ValidationError, create_model, field_validator
+from pydantic import (
+    BaseModel,
+    Field,
+    ValidationError,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
+from sailnmpc.control.nmpc.options import SolverOptions, short_name_fields
+from sailnmpc.control.nmpc.problem import NmpcProblem
+from sailnmpc.control.offset import SpeedIntegral
 from sailnmpc.control.settings import MpcSettings, PidGains
 from sailnmpc.guidance.los import GuidanceParams
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig
-from sailnmpc.scenarios.sections import StrictModel, section_model
+from sailnmpc.scenarios.sections import CheckedSection, StrictModel, section_model
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -140,19 +150,36 @@ Diag8 = Annotated[list[NonNegFloat], Field(min_length=8, max_length=8)]
 Diag2 = Annotated[list[NonNegFloat], Field(min_length=2, max_length=2)]
 
 
-class NmpcSection(StrictModel):
-    """NMPC settings; omitted weights take the paper's Table 4 values."""
+class _SolverBase(CheckedSection):
+    """``[controller.solver]``: a table, or a short name (``"rti"``, ``"rti-exact"``, ...)."""
 
-    kind: Literal["nmpc"]
-    solver: Literal["ipopt", "rti", "rti-exact"] = "rti"
-    rti_iterations: Annotated[int, Field(ge=1, le=20)] = 1  # SQP iterations per sample
-    horizon: Annotated[int, Field(ge=1, le=500)] = 30
-    integrator: Literal["euler", "rk4"] = "euler"
-    P: Diag8 | None = None
-    Q: Diag2 | None = None
-    R: Diag8 | None = None
-    speed_integral_per_s: NonNegFloat = 0.1  # offset-free speed (a deviation); 0 = paper
-    nogo_resume: Literal["outside", "crossing"] = "outside"  # "crossing" = spec [A13] as written
+    @model_validator(mode="before")
+    @classmethod
+    def _short_name(cls, data: Any) -> Any:
+        return short_name_fields(data) if isinstance(data, str) else data
+
+
+SolverSection = section_model(
+    SolverOptions,
+    "SolverSection",
+    base=_SolverBase,
+    doc="``[controller.solver]`` and its ``rti``, ``ipopt``, ``hpipm`` tables "
+    "(:class:`~sailnmpc.control.nmpc.options.SolverOptions`), or a short name.",
+)
+NmpcSection = section_model(
+    NmpcProblem,
+    "NmpcSection",
+    kind="nmpc",
+    exclude=("sample_time_s",),
+    base=CheckedSection,
+    extra={
+        "solver": (SolverSection, Field(default_factory=SolverSection)),
+        # the offset-free speed gain (a deviation; 0 = the paper's loop)
+        "speed_integral_per_s": (NonNegFloat, SpeedIntegral.gain_per_s),
+    },
+    doc="NMPC problem (:class:`~sailnmpc.control.nmpc.problem.NmpcProblem`; the paper's "
+    "Table 4 weights by default), its solver and the offset-free speed gain.",
+)
 
 
 PidSection = section_model(
@@ -181,7 +208,8 @@ MpcSection = section_model(
 )
 
 ControllerSection = Annotated[
-    OpenLoopSection | PidSection | NmpcSection | MpcSection, Field(discriminator="kind")
+    OpenLoopSection | PidSection | NmpcSection | MpcSection,  # type: ignore[valid-type]
+    Field(discriminator="kind"),
 ]
 
 

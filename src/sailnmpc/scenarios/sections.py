@@ -7,18 +7,24 @@ except that an angle ``NAME_rad`` / rate ``NAME_radps`` appears in the file as `
 dataclass defaults (shown in degrees), and :func:`build` converts the validated section back
 into the dataclass (``math.radians`` of every degree field, lists to tuples). The dataclass's
 own ``__post_init__`` remains the final check; the section adds the range constraints a file
-is checked against at load time (``constraints``), so that a bad value is reported with the
-file and the field.
+is checked against at load time (``constraints``, or the bounds a field declares with
+:func:`sailnmpc.core.settings.setting`), so that a bad value is reported with the file and the
+field. Enum fields take their values' strings, ``X | None`` fields may be omitted, and a field
+whose type is itself a settings dataclass becomes a sub-table (``[controller.solver.rti]``).
+A section on :class:`CheckedSection` also runs the dataclass's ``__post_init__`` at load time
+(cross-field rules), so that its error names the table.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
+import types
 import typing
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
@@ -31,6 +37,22 @@ class StrictModel(BaseModel):
     """Base of every scenario section: unknown keys are errors, instances are frozen."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class CheckedSection(StrictModel):
+    """A generated section whose dataclass rules (``__post_init__``) run at load time."""
+
+    settings_class: ClassVar[Any] = None
+
+    if TYPE_CHECKING:  # the generated fields
+
+        def __getattr__(self, name: str) -> Any: ...
+
+    @model_validator(mode="after")
+    def _dataclass_rules(self) -> CheckedSection:
+        if self.settings_class is not None:
+            build(self.settings_class, self)
+        return self
 
 
 def file_key(name: str) -> tuple[str, bool]:
@@ -58,14 +80,31 @@ def _default(f: dataclasses.Field[Any]) -> Any:
     raise TypeError(f"{f.name}: a settings field needs a default")
 
 
-def _annotation(hint: Any, floats: Any) -> Any:
-    """Pydantic type of a settings field without an explicit constraint."""
+def _bounded(hint: Any, meta: typing.Mapping[str, Any], degrees: bool, floats: Any) -> Any:
+    """A number type with the bounds of a :func:`~sailnmpc.core.settings.setting` (in file
+    units), or ``floats`` / the plain type without bounds."""
+    unit = math.degrees if degrees else float
+    bounds: dict[str, Any] = {k: unit(meta[k]) for k in ("ge", "gt", "le", "lt") if k in meta}
     if hint is float:
-        return floats
-    if hint is int or hint is str or hint is bool:
+        return Annotated[float, Field(allow_inf_nan=False, **bounds)] if bounds else floats
+    return Annotated[hint, Field(**bounds)] if bounds else hint
+
+
+def _annotation(hint: Any, floats: Any, meta: typing.Mapping[str, Any], degrees: bool) -> Any:
+    """Pydantic type of a settings field without an explicit constraint."""
+    args = typing.get_args(hint)
+    if isinstance(hint, types.UnionType) and type(None) in args:
+        (inner,) = [a for a in args if a is not type(None)]
+        return _annotation(inner, floats, meta, degrees) | None
+    if hint is float or hint is int:
+        return _bounded(hint, meta, degrees, floats)
+    if hint is str or hint is bool or (isinstance(hint, type) and issubclass(hint, enum.Enum)):
         return hint
     if typing.get_origin(hint) is tuple:
-        return list[NonNegFloat]
+        item = _bounded(float, {"ge": meta.get("item_ge", 0.0)}, False, floats)
+        items = types.GenericAlias(list, (item,))
+        n = meta.get("length")
+        return Annotated[items, Field(min_length=n, max_length=n)] if n else items
     raise TypeError(f"no schema type for {hint!r}")
 
 
@@ -79,6 +118,7 @@ def section_model(
     floats: Any = FiniteFloat,
     extra: dict[str, tuple[Any, Any]] | None = None,
     doc: str | None = None,
+    base: type[StrictModel] = StrictModel,
 ) -> type[StrictModel]:
     """The pydantic section of settings dataclass ``cls``.
 
@@ -101,25 +141,38 @@ def section_model(
         File key -> ``(type, default)`` of section keys that are not dataclass fields.
     doc : str, optional
         Docstring of the section.
+    base : type, optional
+        Base of the model: :class:`StrictModel`, or :class:`CheckedSection` (or a subclass
+        adding validators) to run the dataclass's rules at load time; sub-tables of nested
+        settings dataclasses are generated on the same kind of base.
     """
     hints = typing.get_type_hints(cls)
     given = dict(constraints or {})
     fields: dict[str, Any] = {}
     if kind is not None:
         fields["kind"] = (Literal[kind], ...)
+    nested_base = CheckedSection if issubclass(base, CheckedSection) else StrictModel
     for f in dataclasses.fields(cls):
         if f.name in exclude:
             continue
         key, degrees = file_key(f.name)
+        hint = hints[f.name]
+        if dataclasses.is_dataclass(hint):  # a sub-table
+            sub = section_model(typing.cast(type, hint), f"{name}.{key}", base=nested_base)
+            fields[key] = (sub, Field(default_factory=sub))
+            continue
         default = _default(f)
-        if degrees:
+        if degrees and default is not None:
             default = _in_degrees(default, f"{cls.__name__}.{f.name}")
-        fields[key] = (given.pop(key, None) or _annotation(hints[f.name], floats), default)
+        annotation = given.pop(key, None) or _annotation(hint, floats, f.metadata, degrees)
+        fields[key] = (annotation, default)
     if given:
         raise TypeError(f"{name}: constraints for unknown keys {sorted(given)}")
     fields.update(extra or {})
-    model = create_model(name, __base__=StrictModel, **fields)
+    model = create_model(name, __base__=base, **fields)
     model.__doc__ = doc or f"Settings of :class:`{cls.__module__}.{cls.__name__}`."
+    if issubclass(model, CheckedSection):
+        model.settings_class = cls
     return model
 
 
@@ -127,13 +180,16 @@ def build(cls: type, section: BaseModel, **fixed: Any) -> Any:
     """The dataclass ``cls`` from its validated ``section`` (degrees -> radians, lists ->
     tuples); ``fixed`` gives the excluded fields (e.g. ``sample_time_s=dt``)."""
     present = type(section).model_fields
+    hints = typing.get_type_hints(cls)
     kwargs: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         key, degrees = file_key(f.name)
         if f.name in fixed or key not in present:
             continue
         value = getattr(section, key)
-        if degrees:
+        if isinstance(value, BaseModel):  # the sub-table of a nested settings dataclass
+            value = build(hints[f.name], value)
+        elif degrees and value is not None:
             value = math.radians(value)
         elif isinstance(value, list):
             value = tuple(value)

@@ -220,11 +220,12 @@ class Log:
         wind: WindSample,
         cmd: Command,
     ) -> None:
-        code = self._status_code.get(cmd.status)
+        word = cmd.word
+        code = self._status_code.get(word)
         if code is None:
             code = len(self.statuses)
-            self.statuses.append(cmd.status)
-            self._status_code[cmd.status] = code
+            self.statuses.append(word)
+            self._status_code[word] = code
         row = self.data[k]
         row[_COL_IDX] = state[_STATE_IDX]
         row[_SCALAR_COLS] = (

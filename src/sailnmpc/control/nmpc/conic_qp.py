@@ -30,12 +30,11 @@ class ConicQp:
         qp_solver: str,
         eps: float,
         codegen: bool,
-        qp_options: dict | None,
     ) -> None:
         self.ubw = np.asarray(ubw, dtype=float).copy()
         fun, h_sp, a_sp, self.perm, self.a_rows, nu = qp_data_function(tr, self.ubw, eps)
         self.data = BufferedFunction(compiled(fun) if codegen else fun)
-        opts = conic_options(tr.horizon, nu, qp_solver, qp_options)
+        opts = conic_options(tr.horizon, nu, qp_solver)
         self.conic = ca.conic("nmpc_rti_qp", qp_solver, {"h": h_sp, "a": a_sp}, opts)
         c = self.conic
         src = dict(
@@ -80,7 +79,7 @@ class ConicQp:
         return lam
 
 
-def conic_options(n: int, nu: list[int], qp_solver: str, extra: dict | None) -> dict:
+def conic_options(n: int, nu: list[int], qp_solver: str) -> dict:
     """Options of the QP plugin; for HPIPM the OCP structure of the module docstring."""
     if qp_solver == "hpipm":
         opts: dict = {
@@ -92,10 +91,11 @@ def conic_options(n: int, nu: list[int], qp_solver: str, extra: dict | None) -> 
         }
     elif qp_solver == "qrqp":
         opts = {"print_iter": False, "print_header": False}
+    elif qp_solver == "qpoases":
+        opts = {"printLevel": "none"}
     else:
         opts = {}
     opts["error_on_fail"] = False
-    opts.update(extra or {})
     return opts
 
 

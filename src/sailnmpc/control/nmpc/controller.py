@@ -13,13 +13,14 @@ At every control sample the controller
    warm-started from the shifted previous solution and applies the first input, clipped to
    the rate bounds of Table 1.
 
-Command status words: ``"ok"`` (or ``"acceptable"``, IPOPT's acceptable-level convergence)
-when the primary problem (roll bound hard from stage ``roll_hard_from_stage``) is solved;
-``"soft"`` when it failed and the retry with every soft constraint relaxed (spec [A12])
-succeeded. Solver failures never raise: when both fail, the command carries the next input of
-the shifted previous plan (zero rates if there is none) and
-``status = "fallback:<primary word>+<retry word>"`` (e.g. ``"fallback:maxiter+infeasible"``);
-the shifted plan becomes the new plan, so consecutive failures walk along the last good plan.
+Command status (:class:`~sailnmpc.core.status.SolveStatus`): the back-end's usable status
+(``OK``, ``ACCEPTABLE``, ``RESCUED``) when the primary problem (roll bound hard from stage
+``roll_hard_from_stage``) is solved; ``SOFT`` when it failed and the retry with every soft
+constraint relaxed (spec [A12]) succeeded. Solver failures never raise: when both fail, the
+command carries the next input of the shifted previous plan (zero rates if there is none),
+``status = FALLBACK`` and ``detail = "<primary>+<retry>"`` (logged as
+``"fallback:maxiter+infeasible"``); the shifted plan becomes the new plan, so consecutive
+failures walk along the last good plan.
 """
 
 from __future__ import annotations
@@ -28,10 +29,14 @@ import math
 
 import numpy as np
 
-from sailnmpc.control.nmpc.solvers import NmpcSolver, make_solver
-from sailnmpc.control.nmpc.transcription import NmpcSettings, Transcription
+from sailnmpc.control.nmpc.options import Backend, SolverOptions
+from sailnmpc.control.nmpc.problem import NmpcProblem, NogoResume
+from sailnmpc.control.nmpc.rti import RtiSolver
+from sailnmpc.control.nmpc.solvers import IpoptSolver, NmpcSolver, SolveResult
+from sailnmpc.control.nmpc.transcription import Transcription
 from sailnmpc.core.angles import heading_reference, in_no_go, wrap_angle
 from sailnmpc.core.state import CONTROL_STATE, N_INPUT, S
+from sailnmpc.core.status import SolveStatus
 from sailnmpc.core.types import Command, Reference, WindSample
 from sailnmpc.model.params import BoatParams, Limits
 
@@ -59,6 +64,13 @@ def nogo_active(psi: float, psi_ref: float, wind_from: float, half_rad: float = 
     return 1.0
 
 
+def make_solver(tr: Transcription, options: SolverOptions) -> NmpcSolver:
+    """The back-end of ``options`` over the transcription ``tr``, built once (spec 4.4)."""
+    if options.backend is Backend.IPOPT:
+        return IpoptSolver(tr, options.ipopt)
+    return RtiSolver(tr, rti=options.rti, hpipm=options.hpipm, ipopt=options.ipopt)
+
+
 class NmpcController:
     """NMPC joint speed/heading controller implementing the ``Controller`` protocol.
 
@@ -68,10 +80,13 @@ class NmpcController:
         Prediction-model parameters.
     limits : Limits
         Paper Table 1.
-    settings : NmpcSettings
-        Horizon, weights (Eq. 5), integrator and back-end name (``settings.solver``).
+    problem : NmpcProblem or None
+        Horizon, sample time, weights (Eq. 5), integrator, softening, no-go rule (default:
+        the paper's Table 4 problem).
+    options : SolverOptions or None
+        The back-end and its options (default: ``SolverOptions()``).
     solver : NmpcSolver or None
-        An already built back-end for the same transcription (overrides ``settings.solver``).
+        An already built back-end for the same transcription (overrides ``options``).
 
     Attributes
     ----------
@@ -87,26 +102,25 @@ class NmpcController:
         self,
         boat: BoatParams,
         limits: Limits,
-        settings: NmpcSettings | None = None,
+        problem: NmpcProblem | None = None,
+        options: SolverOptions | None = None,
         solver: NmpcSolver | None = None,
     ) -> None:
-        self.settings = NmpcSettings() if settings is None else settings
+        self.problem = NmpcProblem() if problem is None else problem
+        self.options = SolverOptions() if options is None else options
         self.limits = limits
-        self.transcription = Transcription(boat, limits, self.settings)
-        # "outside": suspended until the heading leaves the zone; "crossing": spec [A13] as written
-        self._nogo_half = (
-            self.transcription.no_go_half_rad if self.settings.nogo_resume == "outside" else 0.0
-        )
-        self.solver = (
-            make_solver(self.settings.solver, self.transcription) if solver is None else solver
-        )
+        self.transcription = Transcription(boat, limits, self.problem)
+        # OUTSIDE: suspended until the heading leaves the zone; CROSSING: spec [A13] as written
+        outside = self.problem.nogo_resume is NogoResume.OUTSIDE
+        self._nogo_half = self.transcription.no_go_half_rad if outside else 0.0
+        self.solver = make_solver(self.transcription, self.options) if solver is None else solver
         self._rate_max = self.transcription.rate_max
         self._rate_min = -self._rate_max
         self._plan: np.ndarray | None = None
         self._lam_g: np.ndarray | None = None
         self._lam_x: np.ndarray | None = None
         self.last_plan: tuple[np.ndarray, np.ndarray] | None = None
-        self.last_result = None
+        self.last_result: SolveResult | None = None
         self.last_nogo_on = math.nan
 
     def reset(self) -> None:
@@ -144,13 +158,16 @@ class NmpcController:
             lam_x = tr.shift(self._lam_x) if self._lam_x is not None else None
 
         result = self.solver.solve(p, guess, lam_g, lam_x)
-        status = result.status
+        status, detail = result.status, ""
         if not result.success:  # retry with every soft constraint relaxed (spec [A12])
             retry = self.solver.solve(p, guess, soft=True)
             retry.solve_time_s += result.solve_time_s
             retry.iterations += result.iterations
             result = retry
-            status = "soft" if retry.success else f"{status}+{retry.status}"
+            if retry.success:
+                status = SolveStatus.SOFT
+            else:
+                detail = f"{status.value}+{retry.status.value}"
         self.last_result = result
         if result.success:
             plan = result.w
@@ -158,7 +175,7 @@ class NmpcController:
         else:  # the shifted previous plan (None on the first sample)
             plan = None if self._plan is None else tr.shift(self._plan)
             self._lam_g = self._lam_x = None
-            status = f"fallback:{status}"
+            status = SolveStatus.FALLBACK
 
         if plan is None:  # first sample failed: no plan to fall back on
             rates = np.zeros(N_INPUT)
@@ -172,6 +189,7 @@ class NmpcController:
         return Command(
             rates_radps=rates,
             status=status,
+            detail=detail,
             solve_time_s=result.solve_time_s,
             iterations=result.iterations,
             cost=result.cost,

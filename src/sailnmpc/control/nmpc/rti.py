@@ -27,9 +27,9 @@ written zero-copy into the arrays the QP solver reads.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -37,33 +37,19 @@ import numpy as np
 from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.control.nmpc.conic_qp import ConicQp
 from sailnmpc.control.nmpc.hpipm_qp import HpipmQp
-from sailnmpc.control.nmpc.solvers import SUCCESS_WORDS, IpoptSolver, SolveResult
+from sailnmpc.control.nmpc.options import (
+    Fallback,
+    Hessian,
+    HpipmOptions,
+    IpoptOptions,
+    QpSolver,
+    RtiOptions,
+)
+from sailnmpc.control.nmpc.problem import Param
+from sailnmpc.control.nmpc.solvers import IpoptSolver, SolveResult
 from sailnmpc.control.nmpc.transcription import N_SOFT, Transcription
 from sailnmpc.core.state import N_CTRL_STATE
-
-#: status word of a sample whose RTI step was rejected and replaced by a full IPOPT solve
-RESCUED = "fallback-ipopt"
-
-
-@dataclass
-class RtiResult(SolveResult):
-    """A :class:`SolveResult` whose ``success`` also accepts the IPOPT rescue word.
-
-    Attributes
-    ----------
-    path : str
-        ``"rti"`` (QP step accepted), ``"ipopt"`` (rescued by IPOPT) or ``"none"``.
-    defect : float
-        Largest dynamics gap ``|F(X_k, U_k) - X_{k+1}|_inf`` of ``w`` (mixed SI units).
-    """
-
-    path: str = "rti"
-    defect: float = math.nan
-
-    @property
-    def success(self) -> bool:
-        """True when ``w`` is usable (RTI step or IPOPT rescue)."""
-        return self.status in SUCCESS_WORDS or self.status == RESCUED
+from sailnmpc.core.status import SolveStatus
 
 
 class RtiSolver:
@@ -73,54 +59,23 @@ class RtiSolver:
     ----------
     tr : Transcription
         The NLP pieces (residual form of Eq. 5, constraints, bounds).
-    qp_solver : str
-        ``"hpipm"`` (default): HPIPM driven directly (:class:`~.hpipm_qp.HpipmQp`);
-        ``"conic-hpipm"``: HPIPM through CasADi's ``conic``; any other name: that ``conic``
-        plugin, e.g. a general sparse QP solver ``"qrqp"``, ``"osqp"`` or ``"piqp"``
-        (:class:`~.conic_qp.ConicQp`; for comparison, slower).
-    regularization : float
-        ``eps`` of the proximal term ``eps |dz|^2 / 2`` (dimensionless); it vanishes at a
-        fixed point, so it does not bias the converged solution.
-    max_iter : int
-        SQP iterations per warm-started sample (1 = pure RTI).
-    cold_iter : int
-        Iteration cap when no warm start is available (``lam_g0 is None`` on a primary solve:
-        first sample, or after a failed sample) or when the reference jumps (``ref_jump_*``).
-    step_tol : float
-        Cold-start iterations stop once ``|dw|_inf`` is below this (SI units, rad).
-    warm_step_tol : float
-        A warm-started sample stops before ``max_iter`` once a step ``|dw|_inf`` is below
-        this (SI units, rad); 0 always makes ``max_iter`` iterations.
-    defect_tol : float
-        A warm-started sample takes one more iteration while the largest dynamics gap
-        ``|F(X_k, U_k) - X_{k+1}|_inf`` after the step exceeds this (mixed SI units).
-    defect_fail : float
-        A final step with a larger gap is rejected (fallback).
-    ref_jump_psi_rad, ref_jump_u_mps : float
-        Changes of ``psi_ref`` (rad) / ``u_d`` (m/s) between samples treated like a cold start.
-    fallback : str
-        What replaces a rejected step. ``"ipopt"`` (default): on the fully soft retry
-        (``soft=True``, the controller's last attempt, spec [A12]) one full IPOPT solve
-        (solver built once here), reported as ``"fallback-ipopt"``; a rejected primary
-        (hard-roll) step returns ``"qpfail"`` at once, so the controller moves straight on to
-        the soft retry (a hard-roll QP that fails is nearly always infeasible, and IPOPT then
-        fails too, slowly). ``"ipopt-always"``: IPOPT also for the primary problem.
-        ``"none"``: never IPOPT; ``"qpfail"`` and the controller's shifted-plan fallback.
-    codegen : bool
-        Compile the QP-data Function to C (cached on disk by :func:`sailnmpc.codegen.compiled`).
-    hessian : str
-        ``"gauss-newton"`` (default): ``2 J_r' J_r`` only. ``"exact"``: plus the constraint
-        curvature ``sum_i lam_i d2 g_i`` at the multipliers of the warm start (then of the
-        last QP), eigenvalue-clipped to positive definite stage by stage
-        (:class:`~.convexify.StageBlocks`); needs ``qp_solver = "hpipm"``. Gauss-Newton ignores
-        the curvature of the sail force in the sail angle: where the optimum is the thrust
-        maximum (close-hauled, speed below its reference, paper-comb leg 2) its iterates
-        cycle and the sail trim lags the optimum, while exact-Hessian SQP reaches IPOPT's
-        solution (``benchmarks/hessian_check.py``).
-    qp_options : dict or None
-        For ``"hpipm"`` keyword arguments of :class:`~.hpipm_qp.HpipmQp` (``mode``, ``mu0``,
-        ``tol_comp``, ``iter_max``, further IPM options); otherwise extra options of the
-        ``conic`` plugin.
+    rti : RtiOptions
+        Hessian, QP solver, iteration counts, step and defect tolerances, reference-jump
+        thresholds and the fallback (see :class:`~.options.RtiOptions`). A rejected step is
+        replaced, with ``fallback = ipopt``, on the fully soft retry (``soft=True``, the
+        controller's last attempt, spec [A12]) by one full IPOPT solve (solver built once
+        here), reported as ``RESCUED``; a rejected primary (hard-roll) step returns
+        ``QPFAIL`` at once, so the controller moves straight on to the soft retry.
+        ``ipopt-always`` uses IPOPT also for the primary problem, ``none`` never. The exact
+        Hessian adds the constraint curvature ``sum_i lam_i d2 g_i`` at the multipliers of
+        the warm start (then of the last QP), eigenvalue-clipped stage by stage
+        (:class:`~.convexify.StageBlocks`); where the optimum is the thrust maximum
+        (close-hauled, paper-comb leg 2) Gauss-Newton iterates cycle while exact-Hessian SQP
+        reaches IPOPT's solution (``benchmarks/hessian_check.py``).
+    hpipm : HpipmOptions
+        The interior-point options of the direct HPIPM driver (:class:`~.hpipm_qp.HpipmQp`).
+    ipopt : IpoptOptions
+        The rescue's IPOPT (always without multiplier warm start).
 
     Attributes
     ----------
@@ -131,41 +86,21 @@ class RtiSolver:
     def __init__(
         self,
         tr: Transcription,
-        qp_solver: str = "hpipm",
-        regularization: float = 1e-6,
-        max_iter: int = 1,
-        cold_iter: int = 10,
-        step_tol: float = 1e-6,
-        warm_step_tol: float = 0.0,
-        defect_tol: float = 1e-2,
-        defect_fail: float = 0.5,
-        ref_jump_psi_rad: float = math.radians(20.0),
-        ref_jump_u_mps: float = 0.3,
-        fallback: str = "ipopt",
-        codegen: bool = True,
-        qp_options: dict | None = None,
-        hessian: str = "gauss-newton",
+        rti: RtiOptions | None = None,
+        hpipm: HpipmOptions | None = None,
+        ipopt: IpoptOptions | None = None,
     ) -> None:
-        if fallback not in ("ipopt", "ipopt-always", "none"):
-            raise ValueError("RtiSolver.fallback: expected 'ipopt', 'ipopt-always' or 'none'")
-        if hessian not in ("exact", "gauss-newton"):
-            raise ValueError("RtiSolver.hessian: expected 'exact' or 'gauss-newton'")
-        self.exact = hessian == "exact"
-        if self.exact and qp_solver != "hpipm":
-            raise ValueError("RtiSolver.hessian = 'exact' needs qp_solver = 'hpipm'")
-        self.fallback = fallback
+        opt = self.options = RtiOptions() if rti is None else rti
+        self.exact = opt.hessian is Hessian.EXACT
+        self.fallback = opt.fallback
         self.tr = tr
-        self.max_iter, self.cold_iter = int(max_iter), int(cold_iter)
-        self.warm_step_tol = float(warm_step_tol)
-        self.step_tol, self.defect_tol, self.defect_fail = step_tol, defect_tol, defect_fail
-        self.ref_jump_psi_rad, self.ref_jump_u_mps = ref_jump_psi_rad, ref_jump_u_mps
-        self._qp_args = (qp_solver, regularization, codegen, qp_options, self.exact)
+        self.max_iter, self.cold_iter = opt.iterations, opt.cold_iterations
+        hp = HpipmOptions() if hpipm is None else hpipm
         self._qps = {
-            soft: _make_qp(tr, ub, *self._qp_args)
-            for soft, ub in ((False, tr.ubw), (True, tr.ubw_soft))
+            soft: _make_qp(tr, ub, opt, hp) for soft, ub in ((False, tr.ubw), (True, tr.ubw_soft))
         }
         post = ca.Function("nmpc_rti_post", [tr.w, tr.p], [tr.objective, tr.g])
-        self._post = BufferedFunction(compiled(post) if codegen else post)
+        self._post = BufferedFunction(compiled(post) if opt.codegen else post)
         n, nx = tr.horizon, N_CTRL_STATE
         self._gap_rows = (nx + (nx + N_SOFT) * np.arange(n)[:, None] + np.arange(nx)).ravel()
         self._tol = tol = 1e-6  # of the first-input / first-state check
@@ -173,11 +108,8 @@ class RtiSolver:
         self._last_ref: tuple[float, float] | None = None
         self.counters = {"samples": 0, "qp_solves": 0, "rejected": 0, "rescued": 0}
         self.last_qp_stats: dict = {}
-        self._ipopt = (
-            IpoptSolver(tr, max_iter=tr.settings.max_iter, tol=tr.settings.tol)
-            if fallback != "none"
-            else None
-        )
+        rescue = dataclasses.replace(ipopt or IpoptOptions(), warm_start_multipliers=False)
+        self._ipopt = IpoptSolver(tr, rescue) if opt.fallback is not Fallback.NONE else None
 
     def _qp(self, soft: bool) -> HpipmQp | ConicQp:
         """The QP of the hard (primary) or fully soft (retry, spec [A12]) bound set."""
@@ -210,13 +142,12 @@ class RtiSolver:
         lam_x0: np.ndarray | None = None,
         soft: bool = False,
     ) -> SolveResult:
-        """One RTI sample for parameters ``p`` (see ``PARAM_NAMES``) from the warm start ``w0``.
+        """One RTI sample for parameters ``p`` (:class:`~.problem.Param`) from warm start ``w0``.
 
-        Status ``"ok"``: the RTI step was accepted; ``"fallback-ipopt"``: it was rejected (QP
-        failure, non-finite values, dynamics gap above ``defect_fail`` or a violated first
-        input / first-state bound) and replaced by a full IPOPT solve; otherwise IPOPT's
-        failure word, or ``"qpfail"`` when IPOPT is not used (see ``fallback``). Never raises
-        on failure.
+        Status ``OK``: the RTI step was accepted; ``RESCUED``: it was rejected (QP failure,
+        non-finite values, dynamics gap above ``defect_fail`` or a violated first input /
+        first-state bound) and replaced by a full IPOPT solve; otherwise IPOPT's failure, or
+        ``QPFAIL`` when IPOPT is not used (see ``fallback``). Never raises on failure.
         ``lam_g0`` gives the multipliers of the first exact-Hessian step (None: zero);
         ``lam_x0`` is unused (interior-point QP, no dual warm start).
         """
@@ -225,11 +156,12 @@ class RtiSolver:
         p = np.asarray(p, dtype=float).ravel()
         qp = self._qp(soft)
         w = np.clip(np.asarray(w0, dtype=float).ravel(), tr.lbw, qp.ubw)
-        ref = (float(p[8]), float(p[9]))  # (u_d, psi_ref)
+        ref = (float(p[Param.U_D]), float(p[Param.PSI_REF]))
         last, self._last_ref = self._last_ref, ref
+        opt = self.options
         jump = last is not None and (
-            abs(ref[1] - last[1]) > self.ref_jump_psi_rad
-            or abs(ref[0] - last[0]) > self.ref_jump_u_mps
+            abs(ref[1] - last[1]) > opt.ref_jump_psi_rad
+            or abs(ref[0] - last[0]) > opt.ref_jump_u_mps
         )
         # no warm start (first sample) or a reference jump; the soft retry (which also comes
         # without multipliers) still starts from the good shifted plan
@@ -251,16 +183,16 @@ class RtiSolver:
             cost, defect = self._evaluate(w, p)
             if self.exact:
                 lam = qp.multipliers(tr.n_g)
-            if cold and step < self.step_tol:
+            if cold and step < opt.step_tol:
                 break
-            if not cold and defect <= self.defect_tol:
-                if iters >= self.max_iter or step < self.warm_step_tol:
+            if not cold and defect <= opt.defect_tol:
+                if iters >= self.max_iter or step < opt.warm_step_tol:
                     break
         self.counters["qp_solves"] += iters
-        if ok and defect <= self.defect_fail and self._first_input_ok(w, qp.ubw):
-            return RtiResult(
+        if ok and defect <= opt.defect_fail and self._first_input_ok(w, qp.ubw):
+            return SolveResult(
                 w=w,
-                status="ok",
+                status=SolveStatus.OK,
                 iterations=iters,
                 solve_time_s=time.perf_counter() - t0,
                 cost=cost,
@@ -277,11 +209,11 @@ class RtiSolver:
     ) -> SolveResult:
         """Replace a rejected RTI step by one IPOPT solve from the warm start ``w0``."""
         tr = self.tr
-        if self._ipopt is None or (self.fallback == "ipopt" and not soft):
+        if self._ipopt is None or (self.fallback is Fallback.IPOPT and not soft):
             w = np.asarray(w0, dtype=float).ravel()
-            return RtiResult(
+            return SolveResult(
                 w,
-                "qpfail",
+                SolveStatus.QPFAIL,
                 iters,
                 time.perf_counter() - t0,
                 math.nan,
@@ -293,9 +225,9 @@ class RtiSolver:
         if res.success:
             self.counters["rescued"] += 1
         ubw = self._qp(soft).ubw
-        return RtiResult(
+        return SolveResult(
             w=np.clip(res.w, tr.lbw, ubw),  # IPOPT may sit 1e-8 outside (bound relaxation)
-            status=RESCUED if res.success else res.status,
+            status=SolveStatus.RESCUED if res.success else res.status,
             iterations=iters + res.iterations,
             solve_time_s=time.perf_counter() - t0,
             cost=res.cost,
@@ -306,17 +238,12 @@ class RtiSolver:
 
 
 def _make_qp(
-    tr: Transcription,
-    ubw: np.ndarray,
-    qp_solver: str,
-    eps: float,
-    codegen: bool,
-    qp_options: dict | None,
-    exact: bool = False,
+    tr: Transcription, ubw: np.ndarray, rti: RtiOptions, hpipm: HpipmOptions
 ) -> HpipmQp | ConicQp:
     """The QP of one bound set: ``step(w, p) -> (ok, w_new)``, ``multipliers(n_g)``,
-    ``stats`` and ``ubw`` (see ``RtiSolver.qp_solver``)."""
-    if qp_solver == "hpipm":
-        return HpipmQp(tr, ubw, eps, codegen, exact_hessian=exact, **(qp_options or {}))
-    plugin = "hpipm" if qp_solver == "conic-hpipm" else qp_solver
-    return ConicQp(tr, ubw, plugin, eps, codegen, qp_options)
+    ``stats`` and ``ubw`` (see ``RtiOptions.qp_solver``)."""
+    eps, exact = rti.regularization, rti.hessian is Hessian.EXACT
+    if rti.qp_solver is QpSolver.HPIPM:
+        return HpipmQp(tr, ubw, eps, rti.codegen, hpipm, exact_hessian=exact)
+    plugin = "hpipm" if rti.qp_solver is QpSolver.CONIC_HPIPM else rti.qp_solver.value
+    return ConicQp(tr, ubw, plugin, eps, rti.codegen)

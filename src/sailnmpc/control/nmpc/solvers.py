@@ -1,42 +1,41 @@
-"""NMPC solver back-ends over a :class:`~sailnmpc.control.nmpc.transcription.Transcription`.
+"""The result of one NMPC solve and the IPOPT back-end (the reference).
 
-A back-end is built once (spec 4.4) and then called every sample with the parameter vector
-``p`` and a warm start. Back-ends are registered by name in :func:`make_solver`; only
-``"ipopt"`` (CasADi ``nlpsol`` + IPOPT, as in the paper's MATLAB + CasADi setup, the
-reference), ``"rti"`` (real-time iteration with the Gauss-Newton Hessian, HPIPM; the
-default) and ``"rti-exact"`` (the same with the exact Hessian of the Lagrangian), see
-:mod:`~.rti`.
-Other names can be added to :data:`_REGISTRY` without touching the transcription.
+A back-end is built once (spec 4.4) over a
+:class:`~sailnmpc.control.nmpc.transcription.Transcription` and then called every sample
+with the parameter vector ``p`` and a warm start (:class:`NmpcSolver`). The back-ends are
+:class:`IpoptSolver` (CasADi ``nlpsol`` + IPOPT, as in the paper's MATLAB + CasADi setup)
+and :class:`~sailnmpc.control.nmpc.rti.RtiSolver`; the controller picks one from its
+:class:`~sailnmpc.control.nmpc.options.SolverOptions`
+(:func:`sailnmpc.control.nmpc.controller.make_solver`).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import casadi as ca
 import numpy as np
 
+from sailnmpc.control.nmpc.options import IpoptOptions
 from sailnmpc.control.nmpc.transcription import Transcription
+from sailnmpc.core.status import SolveStatus
 
-#: IPOPT return_status -> short status word (anything else becomes "failed")
+#: IPOPT return_status -> status (anything else is FAILED)
 _IPOPT_STATUS = {
-    "Solve_Succeeded": "ok",
-    "Solved_To_Acceptable_Level": "acceptable",
-    "Maximum_Iterations_Exceeded": "maxiter",
-    "Maximum_CpuTime_Exceeded": "maxtime",
-    "Maximum_WallTime_Exceeded": "maxtime",
-    "Infeasible_Problem_Detected": "infeasible",
-    "Restoration_Failed": "restoration",
-    "Search_Direction_Becomes_Too_Small": "tinystep",
-    "Error_In_Step_Computation": "steperror",
-    "Invalid_Number_Detected": "nan",
+    "Solve_Succeeded": SolveStatus.OK,
+    "Solved_To_Acceptable_Level": SolveStatus.ACCEPTABLE,
+    "Maximum_Iterations_Exceeded": SolveStatus.MAXITER,
+    "Maximum_CpuTime_Exceeded": SolveStatus.MAXTIME,
+    "Maximum_WallTime_Exceeded": SolveStatus.MAXTIME,
+    "Infeasible_Problem_Detected": SolveStatus.INFEASIBLE,
+    "Restoration_Failed": SolveStatus.RESTORATION,
+    "Search_Direction_Becomes_Too_Small": SolveStatus.TINYSTEP,
+    "Error_In_Step_Computation": SolveStatus.STEPERROR,
+    "Invalid_Number_Detected": SolveStatus.NAN,
 }
-#: status words whose iterate is a usable (locally optimal) solution
-SUCCESS_WORDS = frozenset({"ok", "acceptable", "fallback-ipopt"})
 
 
 @dataclass
@@ -47,10 +46,10 @@ class SolveResult:
     ----------
     w : numpy.ndarray
         Primal solution (the last iterate on failure).
-    status : str
-        ``"ok"`` on success, ``"acceptable"`` for IPOPT's acceptable-level termination (also a
-        usable solution), otherwise a short word (``"maxiter"``, ``"infeasible"``,
-        ``"failed"``...).
+    status : SolveStatus
+        ``OK`` on success, ``ACCEPTABLE`` for IPOPT's acceptable-level termination,
+        ``RESCUED`` for a real-time step replaced by IPOPT (all usable), otherwise the
+        failure (``MAXITER``, ``INFEASIBLE``, ``QPFAIL``, ``FAILED``...).
     iterations : int
         Solver iterations.
     solve_time_s : float
@@ -59,20 +58,28 @@ class SolveResult:
         Objective J at ``w`` (Eq. 5 plus slack penalty).
     lam_g, lam_x : numpy.ndarray
         Constraint and bound multipliers (for multiplier warm starts).
+    path : str
+        Real-time back-end: ``"rti"`` (QP step accepted), ``"ipopt"`` (rescued by IPOPT) or
+        ``"none"``; ``"ipopt"`` for IPOPT itself.
+    defect : float
+        Real-time back-end: largest dynamics gap ``|F(X_k, U_k) - X_{k+1}|_inf`` of ``w``
+        (mixed SI units); NaN otherwise.
     """
 
     w: np.ndarray
-    status: str
+    status: SolveStatus
     iterations: int
     solve_time_s: float
     cost: float
     lam_g: np.ndarray = field(default_factory=lambda: np.zeros(0))
     lam_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    path: str = "ipopt"
+    defect: float = math.nan
 
     @property
     def success(self) -> bool:
         """True when ``w`` is a usable solution."""
-        return self.status in SUCCESS_WORDS
+        return self.status.usable
 
 
 class NmpcSolver(Protocol):
@@ -102,32 +109,22 @@ class IpoptSolver:
     ----------
     tr : Transcription
         The NLP pieces.
-    max_iter : int
-        IPOPT ``max_iter``.
-    tol : float
-        IPOPT ``tol`` (``acceptable_tol`` is ``1e3 * tol``).
-    warm_start_multipliers : bool
-        Pass the previous (shifted) multipliers and enable IPOPT's warm-start init point.
-    extra_options : dict or None
-        Additional IPOPT options (override the defaults).
+    options : IpoptOptions
+        ``max_iter``, ``tol`` and whether the previous (shifted) multipliers are passed with
+        IPOPT's warm-start init point.
     """
 
-    def __init__(
-        self,
-        tr: Transcription,
-        max_iter: int = 150,
-        tol: float = 1e-8,
-        warm_start_multipliers: bool = False,
-        extra_options: dict | None = None,
-    ) -> None:
+    def __init__(self, tr: Transcription, options: IpoptOptions | None = None) -> None:
+        opt = IpoptOptions() if options is None else options
         self.tr = tr
-        self.warm_start_multipliers = warm_start_multipliers
+        self.options = opt
+        self.warm_start_multipliers = warm_start_multipliers = opt.warm_start_multipliers
         ipopt = {
             "print_level": 0,
             "sb": "yes",
-            "max_iter": int(max_iter),
-            "tol": float(tol),
-            "acceptable_tol": 1e3 * float(tol),
+            "max_iter": int(opt.max_iter),
+            "tol": float(opt.tol),
+            "acceptable_tol": 1e3 * float(opt.tol),
             "acceptable_iter": 5,
             "mu_strategy": "adaptive",
             "linear_solver": "mumps",
@@ -141,8 +138,6 @@ class IpoptSolver:
                     "mu_init": 1e-4,
                 }
             )
-        if extra_options:
-            ipopt.update(extra_options)
         opts = {"expand": True, "print_time": False, "ipopt": ipopt}
         nlp = {"x": tr.w, "p": tr.p, "f": tr.objective, "g": tr.g}
         self._solver = ca.nlpsol("nmpc_ipopt", "ipopt", nlp, opts)
@@ -158,7 +153,7 @@ class IpoptSolver:
         lam_x0: np.ndarray | None = None,
         soft: bool = False,
     ) -> SolveResult:
-        """One IPOPT solve; never raises on solver failure (status word instead).
+        """One IPOPT solve; never raises on solver failure (a failure status instead).
 
         ``soft=True`` uses the fully soft bounds ``Transcription.ubw_soft`` (spec [A12]).
         """
@@ -185,11 +180,11 @@ class IpoptSolver:
         stats = self._solver.stats()
         iters = int(stats.get("iter_count", 0) or 0)
         if error or sol is None:
-            return SolveResult(w0, "failed", iters, elapsed, math.nan)
-        word = _IPOPT_STATUS.get(str(stats.get("return_status", "")), "failed")
+            return SolveResult(w0, SolveStatus.FAILED, iters, elapsed, math.nan)
+        word = _IPOPT_STATUS.get(str(stats.get("return_status", "")), SolveStatus.FAILED)
         w = np.asarray(sol["x"]).ravel()
         if not np.all(np.isfinite(w)):
-            word = "nan"
+            word = SolveStatus.NAN
         return SolveResult(
             w=w,
             status=word,
@@ -199,52 +194,3 @@ class IpoptSolver:
             lam_g=np.asarray(sol["lam_g"]).ravel(),
             lam_x=np.asarray(sol["lam_x"]).ravel(),
         )
-
-
-def _make_ipopt(tr: Transcription) -> NmpcSolver:
-    s = tr.settings
-    return IpoptSolver(
-        tr, max_iter=s.max_iter, tol=s.tol, warm_start_multipliers=s.warm_start_multipliers
-    )
-
-
-def _make_rti(tr: Transcription) -> NmpcSolver:
-    from sailnmpc.control.nmpc.rti import RtiSolver  # rti imports this module
-
-    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="gauss-newton")
-
-
-def _make_rti_exact(tr: Transcription) -> NmpcSolver:
-    from sailnmpc.control.nmpc.rti import RtiSolver
-
-    return RtiSolver(tr, max_iter=tr.settings.rti_iterations, hessian="exact")
-
-
-_REGISTRY: dict[str, Callable[[Transcription], NmpcSolver]] = {
-    "ipopt": _make_ipopt,
-    "rti": _make_rti,
-    "rti-exact": _make_rti_exact,
-}
-
-
-def available_solvers() -> tuple[str, ...]:
-    """Names accepted by :func:`make_solver`."""
-    return tuple(sorted(_REGISTRY))
-
-
-def make_solver(name: str, tr: Transcription) -> NmpcSolver:
-    """Build the back-end ``name`` for the transcription ``tr``.
-
-    Raises
-    ------
-    ValueError
-        If ``name`` is not a registered back-end (message names ``controller.solver``).
-    """
-    try:
-        factory = _REGISTRY[name]
-    except KeyError:
-        raise ValueError(
-            f"controller.solver: unknown NMPC solver {name!r}; expected one of "
-            f"{', '.join(available_solvers())}"
-        ) from None
-    return factory(tr)

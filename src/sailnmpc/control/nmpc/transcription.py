@@ -1,7 +1,7 @@
 """Solver-independent multiple-shooting transcription of the paper's NMPC (spec 4.1-4.3).
 
 The optimal-control problem of paper Section 3.2 (Eq. 4-6 and Table 1) is transcribed once
-per ``(boat parameters, limits, settings)`` into a parametric NLP::
+per ``(boat parameters, limits, problem)`` into a parametric NLP::
 
     min_w  J(w, p)   s.t.   lbw <= w <= ubw,   lbg <= g(w, p) <= ubg
 
@@ -16,7 +16,7 @@ rad/s, rad, rad, rad, rad), ``U_k = [omega_s, omega_r]`` (rad/s) and ``S_k = [xi
 xi_nogo] >= 0`` the slacks of the soft constraints of stage ``k`` (m/s, rad, and
 dimensionless for the cosine no-go form).
 
-Parameter vector ``p`` (13 entries, see :data:`PARAM_NAMES`)::
+Parameter vector ``p`` (13 entries, named by :class:`~.problem.NlpParameters`)::
 
     [x0 (8), u_d (m/s), psi_ref (rad, already unwrapped near x0's psi, spec [A11]),
      wind_speed (m/s), wind_from (rad), nogo_on (0 or 1, spec [A13])]
@@ -34,33 +34,23 @@ xi_nogo <= 0`` (spec 4.3, smooth no-go form).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from sailnmpc.codegen import BufferedFunction
+from sailnmpc.control.nmpc.problem import (
+    N_PARAM,
+    X0,
+    Integrator,
+    NlpParameters,
+    NmpcProblem,
+    Param,
+)
 from sailnmpc.core.state import N_CTRL_STATE, N_INPUT
 from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
-#: names of the entries of the parameter vector ``p``
-PARAM_NAMES = (
-    "x0_u",
-    "x0_v",
-    "x0_p",
-    "x0_r",
-    "x0_phi",
-    "x0_psi",
-    "x0_delta_s",
-    "x0_delta_r",
-    "u_d",
-    "psi_ref",
-    "wind_speed",
-    "wind_from",
-    "nogo_on",
-)
-N_PARAM = len(PARAM_NAMES)
 N_SLACK = 3  # xi_u, xi_phi, xi_nogo per stage k = 1..N
 N_SOFT = 5  # soft-constraint rows per stage
 _IX_DS = 6
@@ -70,99 +60,15 @@ _IX_PHI = 4
 _IX_PSI = 5
 
 
-@dataclass(frozen=True)
-class NmpcSettings:
-    """NMPC tuning (SI units, rad).
-
-    Parameters
-    ----------
-    horizon : int
-        Prediction (and control) horizon N_p (paper: 30).
-    sample_time_s : float
-        Discretisation step T (s) of the prediction model (paper: 0.1 s).
-    P, Q, R : tuple of float
-        Diagonals of the stage-state, input-rate and terminal weights of Eq. (5)
-        (defaults: paper Table 4, P = R = diag(5, 0, 0, 0, 5, 16, 0, 0), Q = diag(0, 1e-4)).
-    integrator : str
-        ``"euler"`` (paper Section 3.2.3) or ``"rk4"`` (one RK4 step per sample).
-    slack_linear, slack_quadratic : float
-        Exact-penalty weights rho1, rho2 of the soft constraints (spec [A12]).
-    no_go_half_rad : float or None
-        Half-width of the no-go zone (rad); ``None`` takes ``Limits.no_go_half_rad``.
-    roll_hard_from_stage : int
-        The roll bound |phi_k| <= 25 deg is hard (its slack is bounded to 0) for stages
-        ``k >= roll_hard_from_stage`` and soft before. Stages 1 and 2 must stay soft: with
-        the Euler model phi_1 and phi_2 are fixed by x0 alone, so a small plant overshoot
-        would make them infeasible. ``horizon + 1`` gives the spec's fully soft bound
-        ([A12]); back-ends retry with that bound when the primary solve fails. Default 3:
-        with the soft bound and rho1 = 10 the initial turn of Scenario 1 heels to 27-31 deg.
-    solver : str
-        Back-end name (see :mod:`sailnmpc.control.nmpc.solvers`).
-    warm_start_multipliers : bool
-        Also warm-start the multipliers (IPOPT ``warm_start_init_point``). Fewer iterations
-        on average (median 3 instead of 6 in Scenario 1) but rare long solves; off by default.
-    max_iter : int
-        Iteration cap of iterative back-ends.
-    tol : float
-        Convergence tolerance of iterative back-ends.
-    rti_iterations : int
-        SQP iterations per warm-started sample of the real-time back-ends (1 = pure RTI).
-    nogo_resume : str
-        When the no-go constraint comes back after a tack: ``"outside"`` (default) once the
-        heading has left the zone, ``"crossing"`` as soon as the bow crosses the wind (spec
-        [A13] as written; see :func:`sailnmpc.control.nmpc.controller.nogo_active`).
-    """
-
-    horizon: int = 30
-    sample_time_s: float = 0.1
-    P: tuple[float, ...] = (5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0)
-    Q: tuple[float, ...] = (0.0, 1e-4)
-    R: tuple[float, ...] = (5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0)
-    integrator: str = "euler"
-    slack_linear: float = 10.0
-    slack_quadratic: float = 1e3
-    no_go_half_rad: float | None = None
-    roll_hard_from_stage: int = 3
-    solver: str = "ipopt"
-    warm_start_multipliers: bool = False
-    max_iter: int = 150
-    tol: float = 1e-8
-    rti_iterations: int = 1
-    nogo_resume: str = "outside"
-
-    def __post_init__(self) -> None:
-        if self.nogo_resume not in ("outside", "crossing"):
-            raise ValueError("controller.nogo_resume: expected 'outside' or 'crossing'")
-        if not isinstance(self.horizon, int) or self.horizon < 1:
-            raise ValueError(f"controller.horizon: must be an integer >= 1, got {self.horizon!r}")
-        if not self.sample_time_s > 0:
-            raise ValueError("controller.sample_time_s: must be > 0")
-        for name, n in (("P", N_CTRL_STATE), ("Q", N_INPUT), ("R", N_CTRL_STATE)):
-            vals = tuple(float(v) for v in getattr(self, name))
-            if len(vals) != n or any(not math.isfinite(v) or v < 0 for v in vals):
-                raise ValueError(f"controller.{name}: expected {n} finite weights >= 0")
-            object.__setattr__(self, name, vals)
-        if self.integrator not in ("euler", "rk4"):
-            raise ValueError("controller.integrator: expected 'euler' or 'rk4'")
-        if self.slack_linear < 0 or self.slack_quadratic <= 0:
-            raise ValueError("controller.slack_*: need slack_linear >= 0, slack_quadratic > 0")
-        if not isinstance(self.roll_hard_from_stage, int) or self.roll_hard_from_stage < 1:
-            raise ValueError("controller.roll_hard_from_stage: must be an integer >= 1")
-        if self.rti_iterations < 1:
-            raise ValueError("controller.rti_iterations: must be at least 1")
-        if self.max_iter < 1 or not self.tol > 0:
-            raise ValueError("controller.max_iter/tol: must be positive")
-
-
 def discrete_step(
-    f: ca.Function, x: ca.SX, w: ca.SX, vw: ca.SX, dw: ca.SX, dt: float, integrator: str
+    f: ca.Function, x: ca.SX, w: ca.SX, vw: ca.SX, dw: ca.SX, dt: float, integrator: Integrator
 ) -> ca.SX:
     """One prediction step X_{k+1} = F(X_k, U_k) of length ``dt`` (s).
 
     ``"euler"`` is the paper's X(k+1) = X(k) + T f(X(k), u(k)) (Section 3.2.3, spec 4.1);
     ``"rk4"`` is one classical Runge-Kutta step under a zero-order hold on ``w``.
     """
-    if integrator == "euler":
+    if integrator is Integrator.EULER:
         return x + dt * f(x, w, vw, dw)
     k1 = f(x, w, vw, dw)
     k2 = f(x + 0.5 * dt * k1, w, vw, dw)
@@ -180,8 +86,8 @@ class Transcription:
         Prediction-model parameters.
     limits : Limits
         Paper Table 1 (hard actuator bounds; soft u, phi and no-go bounds).
-    settings : NmpcSettings
-        Horizon, weights, integrator and slack penalties.
+    problem : NmpcProblem
+        Horizon, sample time, weights, integrator and slack penalties.
 
     Attributes
     ----------
@@ -207,10 +113,10 @@ class Transcription:
         ``F(x, w, wind_speed, wind_from) -> x_next``, the prediction step.
     """
 
-    def __init__(self, boat: BoatParams, limits: Limits, settings: NmpcSettings) -> None:
+    def __init__(self, boat: BoatParams, limits: Limits, problem: NmpcProblem) -> None:
         self.boat = boat
         self.limits = limits
-        self.settings = settings
+        self.problem = settings = problem
         n, nx, nu = settings.horizon, N_CTRL_STATE, N_INPUT
         self.horizon = n
         half = limits.no_go_half_rad if settings.no_go_half_rad is None else settings.no_go_half_rad
@@ -224,7 +130,8 @@ class Transcription:
         self._step_buf = BufferedFunction(self.step)  # the same Function, no per-call overhead
 
         p = ca.SX.sym("p", N_PARAM)
-        x0, u_d, psi_ref, vw, dw, nogo_on = p[0:nx], p[8], p[9], p[10], p[11], p[12]
+        x0, u_d, psi_ref = p[X0.start : X0.stop], p[Param.U_D], p[Param.PSI_REF]
+        vw, dw, nogo_on = p[Param.WIND_SPEED], p[Param.WIND_FROM], p[Param.NOGO_ON]
         x_ref = ca.vertcat(u_d, 0, 0, 0, 0, psi_ref, 0, 0)
 
         # ---- decision vector, stage-wise ----
@@ -345,14 +252,8 @@ class Transcription:
         wind_from: float,
         nogo_on: float,
     ) -> np.ndarray:
-        """Pack the parameter vector ``p`` (see :data:`PARAM_NAMES`; SI, rad)."""
-        x0 = np.asarray(x0, dtype=float).ravel()
-        if x0.shape != (N_CTRL_STATE,):
-            raise ValueError(f"x0: expected {N_CTRL_STATE} entries, got {x0.shape}")
-        p = np.empty(N_PARAM)
-        p[:N_CTRL_STATE] = x0
-        p[N_CTRL_STATE:] = (u_d, psi_ref, wind_speed, wind_from, nogo_on)
-        return p
+        """Pack the parameter vector ``p`` (:class:`~.problem.NlpParameters`; SI, rad)."""
+        return NlpParameters(x0, u_d, psi_ref, wind_speed, wind_from, nogo_on).pack()
 
     def pack(self, xs: np.ndarray, us: np.ndarray, slacks: np.ndarray | None = None) -> np.ndarray:
         """Assemble ``w`` from states (N+1, 8), inputs (N, 2) and optional slacks (N, 3)."""
@@ -379,7 +280,7 @@ class Transcription:
         n = self.horizon
         us = np.zeros((n, N_INPUT)) if us is None else np.asarray(us, dtype=float)
         xs = np.zeros((n + 1, N_CTRL_STATE))
-        xs[0] = p[:N_CTRL_STATE]
+        xs[0] = p[X0]
         for k in range(n):
             xs[k + 1] = self._propagate(xs[k], us[k], p)
         return self.with_feasible_slacks(self.pack(xs, us), p)
@@ -389,8 +290,8 @@ class Transcription:
         f = self._step_buf
         f.inputs[0][:] = x
         f.inputs[1][:] = u
-        f.inputs[2][0] = p[10]
-        f.inputs[3][0] = p[11]
+        f.inputs[2][0] = p[Param.WIND_SPEED]
+        f.inputs[3][0] = p[Param.WIND_FROM]
         f()
         return f.outputs[0].copy()
 
@@ -402,7 +303,8 @@ class Transcription:
         lim = self.limits
         xi_u = np.maximum(np.maximum(0.0, lim.u_min_mps - u), u - lim.u_max_mps)
         xi_phi = np.maximum(0.0, np.abs(phi) - lim.roll_max_rad)
-        ng = p[12] * (np.cos(psi - p[11]) - math.cos(self.no_go_half_rad))
+        nogo_on, wind_from = p[Param.NOGO_ON], p[Param.WIND_FROM]
+        ng = nogo_on * (np.cos(psi - wind_from) - math.cos(self.no_go_half_rad))
         iu, iphi, ing = self._slack_w
         w[iu], w[iphi], w[ing] = xi_u, xi_phi, np.maximum(0.0, ng)
         return w
