@@ -21,8 +21,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from sailnmpc.control.nmpc.options import Fallback, Hessian, RtiOptions  # noqa: E402
 from sailnmpc.control.nmpc.rti import RtiSolver  # noqa: E402
 from sailnmpc.control.nmpc.solvers import IpoptSolver  # noqa: E402
+from sailnmpc.core.status import SolveStatus  # noqa: E402
 from sailnmpc.scenarios.build import build_setup, load_scenario  # noqa: E402
 
 
@@ -36,12 +38,19 @@ def main() -> None:
     outer = setup.controller
     ctrl = getattr(outer, "inner", outer)
     tr = ctrl.transcription
-    ipopt = IpoptSolver(tr, max_iter=tr.settings.max_iter, tol=tr.settings.tol)
+    ipopt = IpoptSolver(tr, ctrl.options.ipopt)
     sqp = {
-        h: RtiSolver(
-            tr, hessian=h, max_iter=15, warm_step_tol=1e-6, defect_tol=1e-9, fallback="none"
+        h.value: RtiSolver(
+            tr,
+            RtiOptions(
+                hessian=h,
+                iterations=15,
+                warm_step_tol=1e-6,
+                defect_tol=1e-9,
+                fallback=Fallback.NONE,
+            ),
         )
-        for h in ("gauss-newton", "exact")
+        for h in Hessian
     }
     plant, dt = setup.plant, setup.sample_time_s
     x = np.array(setup.initial_state, dtype=float)
@@ -61,7 +70,7 @@ def main() -> None:
             best = ipopt.solve(p, guess)
             for h, solver in sqp.items():
                 res = solver.solve(p, guess, lam_g0=lam)
-                if best.success and res.status == "ok":
+                if best.success and res.status is SolveStatus.OK:
                     rel = (res.cost - best.cost) / abs(best.cost)
                     rows[h].append((res.defect, rel, res.iterations))
         cmd = outer(t, x, ref, wind)

@@ -113,6 +113,7 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
         Solve times, loop time, closed-loop cost, violations, non-ok samples and tracking.
     """
     from sailnmpc.analysis.metrics import constraint_violations, leg_metrics
+    from sailnmpc.control.nmpc.options import Hessian, RtiOptions
     from sailnmpc.control.nmpc.rti import RtiSolver
     from sailnmpc.control.nmpc.solvers import IpoptSolver
     from sailnmpc.scenarios.build import limits
@@ -124,12 +125,13 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
     tr = ctrl.transcription
     replacement = None
     if backend == "rti":
-        ctrl.solver = RtiSolver(tr)
+        ctrl.solver = RtiSolver(tr, ipopt=ctrl.options.ipopt)
     elif backend.startswith("rti-exact"):  # exact Hessian: "rti-exact" (1 iteration), "-N"
         iters = int(backend.removeprefix("rti-exact").lstrip("-") or 1)
-        ctrl.solver = RtiSolver(tr, hessian="exact", max_iter=iters)
+        rti = RtiOptions(hessian=Hessian.EXACT, iterations=iters)
+        ctrl.solver = RtiSolver(tr, rti, ipopt=ctrl.options.ipopt)
     elif backend == "ipopt":
-        ctrl.solver = IpoptSolver(tr, max_iter=tr.settings.max_iter, tol=tr.settings.tol)
+        ctrl.solver = IpoptSolver(tr, ctrl.options.ipopt)
     elif backend == "opti":
         replacement = NaiveOptiController(tr)
     else:  # do-mpc / acados
@@ -148,7 +150,7 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
         duration_s=duration,
         times=np.asarray(res["solve_time_s"]),
         wall_per_sample_s=res.wall_time_s / len(res),
-        cost=stage_cost(res, tr.settings),
+        cost=stage_cost(res, tr.problem),
         violations=viol,
         failures=sum(1 for wd in words if wd != "ok"),
     )

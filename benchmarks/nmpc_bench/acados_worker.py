@@ -174,7 +174,9 @@ class AcadosSolver:
         s, n = self.solver, self.data["horizon"]
         t0 = time.perf_counter()
         x0 = np.asarray(p[:N_X], dtype=float)
-        par = np.array([p[10], p[11], p[12], p[8], p[9]], dtype=float)
+        ix = self.data["param"]  # the entries of p by name
+        names = ("wind_speed", "wind_from", "nogo_on", "u_d", "psi_ref")
+        par = np.array([p[ix[k]] for k in names], dtype=float)
         if self._first:  # cold start: x0 along the horizon, zero rates
             s.reset()
             for k in range(n + 1):

@@ -36,21 +36,29 @@ def import_sailnmpc() -> None:
         import sailnmpc.model.dynamics  # noqa: F401, F811
 
 
-def problem_data(tr) -> dict:
+def problem_data(tr, ipopt=None) -> dict:
     """Everything a worker needs to build the same OCP as ``tr``.
 
     Parameters
     ----------
     tr : sailnmpc.control.nmpc.transcription.Transcription
         The transcription of the scenario's NMPC.
+    ipopt : sailnmpc.control.nmpc.options.IpoptOptions, optional
+        The IPOPT options whose ``max_iter`` and ``tol`` the workers use (default: the
+        package's defaults, those of the shipped scenarios).
 
     Returns
     -------
     dict
         JSON-serialisable boat and limit parameters, horizon, sample time, weights, slack
-        penalties, IPOPT tolerances, no-go half angle and rate bounds.
+        penalties, IPOPT tolerances, no-go half angle, rate bounds and the indices of the
+        entries of the parameter vector ``p`` (``param``: name -> index).
     """
-    st = tr.settings
+    from sailnmpc.control.nmpc.options import IpoptOptions
+    from sailnmpc.control.nmpc.problem import Param
+
+    st = tr.problem
+    ipopt = IpoptOptions() if ipopt is None else ipopt
     return {
         "boat": dataclasses.asdict(tr.boat),
         "limits": dataclasses.asdict(tr.limits),
@@ -62,10 +70,11 @@ def problem_data(tr) -> dict:
         "rho1": st.slack_linear,
         "rho2": st.slack_quadratic,
         "roll_hard_from_stage": st.roll_hard_from_stage,
-        "max_iter": st.max_iter,
-        "tol": st.tol,
+        "max_iter": ipopt.max_iter,
+        "tol": ipopt.tol,
         "no_go_half_rad": tr.no_go_half_rad,
         "rate_max": [float(v) for v in tr.rate_max],
+        "param": {m.name.lower(): int(m) for m in Param},
     }
 
 
@@ -94,22 +103,22 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return np.remainder(a + np.pi, 2 * np.pi) - np.pi
 
 
-def stage_cost(result, settings) -> float:
+def stage_cost(result, problem) -> float:
     """Closed-loop cost: Eq. (5) stage cost summed over the logged samples.
 
     Parameters
     ----------
     result : sailnmpc.sim.log.Result
         The log of a closed-loop run.
-    settings : sailnmpc.control.nmpc.transcription.NmpcSettings
-        The NMPC settings (weights ``P`` and ``Q``).
+    problem : sailnmpc.control.nmpc.problem.NmpcProblem
+        The NMPC problem (weights ``P`` and ``Q``).
 
     Returns
     -------
     float
         sum_k P_u (u - u_d)^2 + P_phi phi^2 + P_psi wrap(psi - psi_d)^2 + Q omega^2.
     """
-    p, q = settings.P, settings.Q
+    p, q = problem.P, problem.Q
     e_u = result["u_mps"] - result["u_ref_mps"]
     e_psi = wrap_angle(result["psi_rad"] - result["psi_ref_rad"])
     c = p[0] * e_u**2 + p[4] * result["phi_rad"] ** 2 + p[5] * e_psi**2
@@ -207,12 +216,19 @@ class ExternalController:
 
     def __call__(self, t, state, ref, wind):
         """One control step: solve for the current parameters, return a ``Command``."""
+        from sailnmpc.core.status import SolveStatus
         from sailnmpc.core.types import Command
 
         ans = self.client.solve(nlp_parameters(self.tr, state, ref, wind))
         self.inner_times.append(ans.get("t_inner", math.nan))
         rates = np.clip(np.asarray(ans["rates"], dtype=float), -self.tr.rate_max, self.tr.rate_max)
-        return Command(rates, ans["status"], float(ans["t"]), int(ans.get("it", 0)), math.nan)
+        word = str(ans["status"])  # the worker's word, e.g. "ok", "soft", "fallback:status3"
+        status = SolveStatus.of_word(word)
+        detail = word.partition(":")[2] if status is SolveStatus.FALLBACK else ""
+        if status is SolveStatus.FAILED and word != status.value:
+            detail = word  # a word the package does not know: logged as "failed:<word>"
+        t, it = float(ans["t"]), int(ans.get("it", 0))
+        return Command(rates, status, t, it, math.nan, detail)
 
 
 class NaiveOptiController:
@@ -224,7 +240,7 @@ class NaiveOptiController:
     Parameters
     ----------
     tr : Transcription
-        The transcription whose settings, limits and model are used.
+        The transcription whose problem, limits and model are used.
     """
 
     def __init__(self, tr) -> None:
@@ -240,12 +256,14 @@ class NaiveOptiController:
         """One control step: build and solve the Opti problem, return a ``Command``."""
         import casadi as ca
 
+        from sailnmpc.control.nmpc.problem import NlpParameters
+        from sailnmpc.core.status import SolveStatus
         from sailnmpc.core.types import Command
 
-        tr, st, lim = self.tr, self.tr.settings, self.tr.limits
+        tr, st, lim = self.tr, self.tr.problem, self.tr.limits
         t0 = time.perf_counter()
-        p = nlp_parameters(tr, state, ref, wind)
-        x0, u_d, psi_ref, nogo = p[:8], p[8], p[9], p[12]
+        named = NlpParameters.unpack(nlp_parameters(tr, state, ref, wind))
+        x0, u_d, psi_ref, nogo = named.x0, named.u_d, named.psi_ref, named.nogo_on
         n, dt = st.horizon, st.sample_time_s
         opti = ca.Opti()
         x = opti.variable(8, n + 1)
@@ -277,8 +295,9 @@ class NaiveOptiController:
         opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
         try:
             sol = opti.solve()
-            rates, status = np.asarray(sol.value(w[:, 0])).ravel(), "ok"
+            rates, status = np.asarray(sol.value(w[:, 0])).ravel(), SolveStatus.OK
         except RuntimeError:
-            rates, status = np.asarray(opti.debug.value(w[:, 0])).ravel(), "fallback"
+            rates = np.asarray(opti.debug.value(w[:, 0])).ravel()
+            status = SolveStatus.FALLBACK
         rates = np.clip(rates, -tr.rate_max, tr.rate_max)
         return Command(rates, status, time.perf_counter() - t0, 0, math.nan)

@@ -160,7 +160,9 @@ class DoMpcSolver:
         mpc = self.mpc
         t0 = time.perf_counter()
         x0 = np.asarray(p[:N_X], dtype=float).reshape(-1, 1)
-        vals = np.asarray(p[8:13], dtype=float)  # u_d, psi_ref, vw, dw, nogo (== names)
+        ix = self.data["param"]  # the entries of p by name, in the order of the tvp names
+        order = ("u_d", "psi_ref", "wind_speed", "wind_from", "nogo_on")
+        vals = np.array([p[ix[k]] for k in order], dtype=float)
         self._tvp.master = self._dm(np.tile(vals, self.data["horizon"] + 1))
         if self._first:
             mpc.reset_history()

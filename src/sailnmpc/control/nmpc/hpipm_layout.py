@@ -47,10 +47,11 @@ class Buf(Enum):
 class Gather:
     """``target[dst] = source[src]`` (integer index arrays)."""
 
-    dst: list[int] = field(default_factory=list)
-    src: list[int] = field(default_factory=list)
+    dst: list[int] | np.ndarray = field(default_factory=list)
+    src: list[int] | np.ndarray = field(default_factory=list)
 
     def add(self, dst: list[int], src: list[int]) -> None:
+        assert isinstance(self.dst, list) and isinstance(self.src, list)
         self.dst += dst
         self.src += src
 
@@ -118,20 +119,20 @@ class _StageBuilder:
         self.sol_off: dict[str, list[int]] = {f: [0] * (self.n + 1) for f in SOL_FIELDS}
         self.sol_size = 0
         self.maps = {k: Gather() for k in ("step", "slack", "slack_b", "pi", "lo", "hi")}
-        self.a0: ca.SX | None = None
+        self.a0 = ca.SX()
 
     def put(self, name: str, k: int, value: ca.SX | np.ndarray, where: Buf = Buf.BLOCKS) -> None:
         """Block ``name`` of stage ``k``."""
         if name not in self.off:
             self.off[name], self.buf[name] = [0] * (self.n + 1), where
         self.off[name][k] = self.sizes[where]
-        if where is Buf.BLOCKS:
-            value = ca.vec(ca.densify(value))
-            self.parts.append(value)
-            self.sizes[where] += value.numel()
-        else:
+        if isinstance(value, np.ndarray) and where is not Buf.BLOCKS:
             self.store[where].append(value)
             self.sizes[where] += value.size
+        else:
+            block = ca.vec(ca.densify(value))
+            self.parts.append(block)
+            self.sizes[where] += block.numel()
 
     def stage(self, k: int) -> None:
         """Every block, dimension and gather of stage ``k``."""

@@ -23,9 +23,10 @@ the optima coincide with ``xi = max(sl, su)``. A slack whose NLP upper bound is 
 roll bound of stages ``>= roll_hard_from_stage`` in the primary problem) leaves its row
 hard. The one difference to the NLP's QP: no proximal term ``eps dS^2 / 2`` on the slacks.
 
-All memory is created once. Per QP: one compiled CasADi Function (:mod:`sailnmpc.codegen`)
-writes every block, in HPIPM's column-major layout, into the buffer whose pointers were given
-once to ``d_ocp_qp_set_all``; then ``set_all``, ``ipm_solve``, ``sol_get_all``, status and
+All memory is created once. Per QP: one compiled CasADi Function (:mod:`sailnmpc.codegen`;
+assembled stage by stage over a typed layout in :mod:`~.hpipm_layout`) writes every block,
+in HPIPM's column-major layout, into the buffer whose pointers were given once to
+``d_ocp_qp_set_all``; then ``set_all``, ``ipm_solve``, ``sol_get_all``, status and
 iteration count (5 C calls). Each IPM starts from the previous solution of the same QP (in
 the closed loop's steady state one IPM iteration then suffices). Signatures: the HPIPM
 headers shipped with CasADi (``casadi/include/hpipm_d_ocp_qp*.h``, HPIPM 0.1.x).
