@@ -164,6 +164,8 @@ def section_model(
         default = _default(f)
         if degrees and default is not None:
             default = _in_degrees(default, f"{cls.__name__}.{f.name}")
+        if isinstance(default, tuple):  # the file's (and the dump's) form
+            default = list(default)
         annotation = given.pop(key, None) or _annotation(hint, floats, f.metadata, degrees)
         fields[key] = (annotation, default)
     if given:
