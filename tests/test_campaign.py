@@ -203,11 +203,14 @@ def test_failed_and_capsized_runs_are_recorded_and_the_campaign_finishes(scenari
     assert not (folder / "summary.json").exists()  # not done: tried again on resume
     assert agg["totals"]["failed"] == 1 and "errors 1" in agg["report"]
 
-    spec.capsize_deg = 0.5  # any heel counts as a capsize
+    spec.scenario.setdefault("plant", {})["capsize_deg"] = 0.5  # any heel is a capsize
     agg = run_campaign(spec, tmp_path / "capsize", workers=1)
     ok_run = tmp_path / "capsize" / "runs" / "wind.file=wind.csv_seed=1"
     assert agg["totals"]["status"] == {"capsized": 1, "error": 1}
     assert (ok_run / "summary.json").exists() and (ok_run / "failed.json").exists()
+    m = json.loads((ok_run / "summary.json").read_text())["metrics"]
+    assert m["capsized"] and m["outcome"] == "capsized" and not m["completed"]
+    assert m["steps"] < 200  # the run stopped at the capsize
 
 
 def test_an_exception_in_the_solver_becomes_an_error_outcome(scenario_file, monkeypatch):

@@ -51,7 +51,7 @@ MALFORMED = [
     (
         "sample time 0",
         lambda s: s.replace("sample_time_s = 0.1", "sample_time_s = 0.0"),
-        ["scenario.sample_time_s", "greater than 0"],
+        ["scenario.sample_time_s", "greater than or equal to 0.001"],
     ),
     (
         "sample time negative",
@@ -139,7 +139,6 @@ def test_run_writes_contract_and_is_deterministic(scenario_file, tmp_path, capsy
         "wind_from_rad",
         "u_ref_mps",
         "psi_ref_rad",
-        "solve_time_s",
         "solver_status",
         "x_e_m",
         "y_e_m",

@@ -15,13 +15,23 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-__all__ = ["Result", "load_scenario", "simulate", "simulate_scenario", "summarize"]
+__all__ = [
+    "Outcome",
+    "Result",
+    "ScenarioError",
+    "load_scenario",
+    "simulate",
+    "simulate_scenario",
+    "summarize",
+]
 
 
 def _origin(name: str) -> tuple[str, str]:
     """Module and attribute behind a top-level name."""
-    if name == "Result":
-        return "sailnmpc.sim.log", "Result"
+    if name in ("Outcome", "Result"):
+        return "sailnmpc.sim.log", name
+    if name == "ScenarioError":
+        return "sailnmpc.scenarios.schema", "ScenarioError"
     if name == "simulate":
         return "sailnmpc.api", "simulate_scenario"
     if name in ("load_scenario", "simulate_scenario", "summarize"):

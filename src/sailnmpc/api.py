@@ -19,10 +19,11 @@ from typing import Any
 import numpy as np
 
 from sailnmpc.analysis import metrics
-from sailnmpc.scenarios import schema
+from sailnmpc.scenarios import checks, schema
 from sailnmpc.scenarios.build import build_setup, limits, load_scenario
 from sailnmpc.sim.log import Log, Result
 from sailnmpc.sim.loop import Setup, simulate
+from sailnmpc.sim.messages import casadi_warnings_collected
 from sailnmpc.sim.outputs import atomic_output_dir
 
 __all__ = ["load_scenario", "simulate_scenario", "summarize", "write_run", "run_to_dir"]
@@ -33,11 +34,25 @@ def simulate_scenario(
     base_dir: Path = Path("."),
     controller_section: Any | None = None,
     progress: Callable[[int, Log], None] | None = None,
+    solver_messages: bool = False,
 ) -> Result:
-    """Build the scenario's setup once and run it; returns the :class:`Result`."""
-    setup = build_setup(scen, base_dir, controller_section=controller_section)
-    result = simulate(setup, progress=progress)
+    """Build the scenario's setup once and run it; returns the :class:`Result`.
+
+    ``scen`` is a validated :class:`~sailnmpc.scenarios.schema.Scenario` (see
+    :func:`load_scenario`). CasADi's warnings are withheld from stderr and counted into
+    ``result.extra["casadi_warnings"]`` (:func:`summarize` turns them into one warning)
+    unless ``solver_messages`` is true.
+    """
+    if not isinstance(scen, schema.Scenario):
+        raise TypeError(
+            "simulate(scen, base_dir): scen must be a Scenario, e.g. from "
+            f"sailnmpc.load_scenario(NAME_OR_PATH) (got {type(scen).__name__})"
+        )
+    setup = build_setup(scen, Path(base_dir), controller_section=controller_section)
+    with casadi_warnings_collected(not solver_messages) as casadi_warnings:
+        result = simulate(setup, progress=progress)
     result.extra["setup"] = setup
+    result.extra["casadi_warnings"] = casadi_warnings
     return result
 
 
@@ -67,7 +82,8 @@ def _leg_ends(scen: schema.Scenario) -> list[float] | None:
 
 
 def summarize(scen: schema.Scenario, result: Result, controller: Any | None = None) -> dict:
-    """The ``summary.json`` content: expanded scenario, metrics, versions."""
+    """The ``summary.json`` content: expanded scenario, metrics (``outcome``, ``termination``,
+    ...), ``warnings`` (one-line strings), ``unsailable`` (see :func:`run_warnings`), versions."""
     lim = limits(scen.limits)
     # the direction noise is drawn afresh every sample: the zone's edge jumps by up to 2 x amp
     noise = getattr(scen.wind, "direction_noise_deg", 0.0)
@@ -90,16 +106,46 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
     expanded = scen.model_dump(mode="json")
     if controller is not None:
         expanded["controller"] = controller.model_dump(mode="json")
-    return {"scenario": expanded, "metrics": m, "versions": versions()}
+    unsailable, warnings = run_warnings(scen, result)
+    return {
+        "scenario": expanded,
+        "metrics": m,
+        "warnings": warnings,
+        "unsailable": unsailable,
+        "versions": versions(),
+    }
+
+
+def run_warnings(scen: schema.Scenario, result: Result) -> tuple[list[dict], list[str]]:
+    """``(unsailable, warnings)`` of a run for ``summary.json``.
+
+    ``unsailable`` lists the set-points inside the no-go zone
+    (:func:`sailnmpc.scenarios.checks.unsailable_setpoints`); ``warnings`` has one line for
+    each of them, then the ``notices`` (one-line strings) that the run's reference source and
+    controller gathered, if they have that attribute, then one line counting CasADi's
+    withheld warnings.
+    """
+    setup = result.extra.get("setup")
+    unsailable = checks.unsailable_setpoints(scen, setup.wind if setup is not None else None)
+    warnings = [checks.unsailable_warning(e) for e in unsailable]
+    if setup is not None:
+        for part in (setup.reference, setup.controller):
+            warnings += [str(n) for n in getattr(part, "notices", ()) if str(n) not in warnings]
+    casadi_warnings = result.extra.get("casadi_warnings")
+    if casadi_warnings is not None and casadi_warnings.count:
+        warnings.append(casadi_warnings.summary())
+    return unsailable, warnings
 
 
 def write_run(
     out: Path, scen: schema.Scenario, result: Result, summary: dict, figures: bool = True
 ) -> list[Path]:
-    """Write ``timeseries.csv``, ``summary.json`` and the figures into folder ``out``."""
-    written = [out / "timeseries.csv", out / "summary.json"]
+    """Write ``timeseries.csv``, ``timing.csv`` (the wall-clock columns), ``summary.json``
+    and the figures into folder ``out``."""
+    written = [out / "timeseries.csv", out / "timing.csv", out / "summary.json"]
     written[0].write_text(result.to_csv_text())
-    written[1].write_text(json.dumps(summary, indent=2, sort_keys=True, default=float) + "\n")
+    written[1].write_text(result.timing_csv_text())
+    written[2].write_text(json.dumps(summary, indent=2, sort_keys=True, default=float) + "\n")
     if figures:
         from sailnmpc.analysis import plots  # matplotlib only when figures are drawn
 
@@ -119,9 +165,10 @@ def run_to_dir(
     controller_section: Any | None = None,
     progress: Callable[[int, Log], None] | None = None,
     figures: bool = True,
+    solver_messages: bool = False,
 ) -> tuple[Result, dict]:
     """Simulate and write everything atomically into ``out_dir``."""
-    result = simulate_scenario(scen, base_dir, controller_section, progress)
+    result = simulate_scenario(scen, base_dir, controller_section, progress, solver_messages)
     summary = summarize(scen, result, controller_section)
     with atomic_output_dir(out_dir) as tmp:
         write_run(tmp, scen, result, summary, figures)

@@ -1,12 +1,15 @@
-"""Command line: ``sailnmpc list | run | compare | polar | report | animate | sweep``.
+"""Command line: sailnmpc list | run | compare | polar | report | animate | sweep.
 
 Every user-facing error is one line on stderr naming the file and field, exit code 2
-(bad input) or 1 (a run that could not finish); ``--debug`` shows the traceback.
+(bad input) or 1 (a run that could not finish: it capsized or diverged, the reason in one
+line); a warning (an unsailable set-point, CasADi's solver warnings) is one line on stderr
+too. ``--debug`` (before or after the command) shows tracebacks and CasADi's own messages.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
@@ -65,21 +68,30 @@ def _load(args: argparse.Namespace) -> tuple[Any, Path]:
 
     scen, base = load_scenario(args.scenario)
     scen = apply_overrides(scen, parse_overrides(args.set), f"{scen.scenario.name}[--set]")
-    if args.duration is not None:
-        scen = scen.model_copy(
-            update={"scenario": scen.scenario.model_copy(update={"duration_s": args.duration})}
-        )
+    if args.duration is not None:  # validated like the file: limits and one-sample minimum
+        scen = apply_overrides(scen, {"scenario.duration_s": args.duration}, "--duration")
     return scen, base
 
 
 def cmd_list(args: argparse.Namespace) -> int:
+    from sailnmpc.campaign.cli import shipped_campaigns
+    from sailnmpc.campaign.spec import build_campaign, load_campaign_file
     from sailnmpc.scenarios.build import shipped_scenarios
     from sailnmpc.scenarios.schema import load_scenario_file
 
     for name, path in shipped_scenarios().items():
         scen = load_scenario_file(path)
         print(f"{name:28s} {scen.scenario.duration_s:7.0f} s  {scen.scenario.description}")
+    for name, path in shipped_campaigns().items():
+        section, folder = load_campaign_file(path)
+        runs = build_campaign(section.scenario, file_section=section, file_dir=folder).count()
+        print(f"{name:28s} {runs:4d} runs  (sweep) {section.description}")
     return 0
+
+
+def _warn(lines: Sequence[str], prefix: str = "") -> None:
+    for line in lines:
+        print(f"sailnmpc: warning: {prefix}{line}", file=sys.stderr)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -94,11 +106,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         _scenario_steps(scen), args.quiet, scen.scenario.name, scen.scenario.sample_time_s
     )
     try:
-        result, summary = run_to_dir(scen, base, out, progress=progress)
+        result, summary = run_to_dir(scen, base, out, progress=progress, solver_messages=args.debug)
     finally:
         if bar is not None:
             bar.close()
     write_report(out)
+    _warn(summary["warnings"])
     m = summary["metrics"]
     print(
         f"{scen.scenario.name}: {m['steps']} samples, {m['termination']}, "
@@ -109,7 +122,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if text:
         print(text)
     print(f"wrote {out}/")
-    return 0 if m["completed"] else 1
+    if not m["completed"]:
+        print(f"sailnmpc: {scen.scenario.name}: {m['termination']}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -131,7 +147,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             _scenario_steps(scen), args.quiet, section.kind, scen.scenario.sample_time_s
         )
         try:
-            res = simulate_scenario(scen, base, section, progress)
+            res = simulate_scenario(scen, base, section, progress, solver_messages=args.debug)
         finally:
             if bar is not None:
                 bar.close()
@@ -145,6 +161,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         plots.compare_figure(results, tmp / "compare.png", title=scen.scenario.name)
         (tmp / "compare.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     write_report(out)
+    lists = [s["warnings"] for s in summaries.values()]
+    common = [w for w in lists[0] if all(w in other for other in lists)]
+    _warn(common)  # e.g. an unsailable set-point: once, not once per controller
+    for name, summary in summaries.items():
+        _warn([w for w in summary["warnings"] if w not in common], f"{name}: ")
     if all("steady" in m for m in metrics.values()):
         print(tables.table3(metrics, scen.paper))
     for name, m in metrics.items():
@@ -153,21 +174,31 @@ def cmd_compare(args: argparse.Namespace) -> int:
             f"violations {m['constraint_violations']}"
         )
     print(f"wrote {out}/")
-    return 0
+    failed = {name: m for name, m in metrics.items() if not m["completed"]}
+    for name, m in failed.items():
+        print(f"sailnmpc: {scen.scenario.name}: {name}: {m['termination']}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def cmd_polar(args: argparse.Namespace) -> int:
     from sailnmpc.analysis.polar_output import print_polar_table, write_polar
     from sailnmpc.model.params import Limits, seagull
     from sailnmpc.model.polar import compute_polar
+    from sailnmpc.scenarios.bounds import MAX_WIND_SPEED_MPS
 
-    if not (args.wind_speed > 0 and args.wind_speed < 100):
-        raise ScenarioError(f"--wind-speed: expected 0 < value < 100 m/s (got {args.wind_speed})")
+    if not 0 < args.wind_speed <= MAX_WIND_SPEED_MPS:
+        raise ScenarioError(
+            f"--wind-speed: expected 0 < value <= {MAX_WIND_SPEED_MPS:g} m/s "
+            f"(got {args.wind_speed})"
+        )
     out = Path(args.out)
     check_writable(out)
+    from sailnmpc.sim.messages import casadi_warnings_collected
     from sailnmpc.sim.outputs import atomic_output_dir
 
-    polar = compute_polar(seagull(), Limits(), args.wind_speed)
+    with casadi_warnings_collected(not args.debug) as casadi_warnings:
+        polar = compute_polar(seagull(), Limits(), args.wind_speed)
+    _warn([casadi_warnings.summary()] if casadi_warnings.count else [])
     with atomic_output_dir(out) as tmp:
         write_polar(polar, tmp)
     print(print_polar_table(polar))
@@ -175,11 +206,23 @@ def cmd_polar(args: argparse.Namespace) -> int:
     return 0
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("sailnmpc")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sailnmpc", description=__doc__.splitlines()[0])
-    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.add_argument("--debug", action="store_true", help="show tracebacks and solver messages")
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="list the shipped scenarios").set_defaults(fn=cmd_list)
+    sub.add_parser("list", help="list the shipped scenarios and campaigns").set_defaults(
+        fn=cmd_list
+    )
     for name, fn, helptext in (
         ("run", cmd_run, "run one scenario (file or shipped name)"),
         ("compare", cmd_compare, "run the controllers of a scenario's [compare] table"),
@@ -189,6 +232,8 @@ def build_parser() -> argparse.ArgumentParser:
             "scenario",
             nargs="?" if name == "run" else None,
             default=DEFAULT_SCENARIO if name == "run" else None,
+            help="scenario TOML file or shipped name (`sailnmpc list`)"
+            + (f"; default {DEFAULT_SCENARIO}" if name == "run" else ""),
         )
         sp.add_argument("--out", help="output folder (default out/NAME)")
         sp.add_argument("--duration", type=float, help="override scenario.duration_s (s)")
@@ -208,17 +253,44 @@ def build_parser() -> argparse.ArgumentParser:
     add_report_parser(sub)
     add_animate_parser(sub)
     add_sweep_parser(sub)
+    for sp in sub.choices.values():  # --debug also after the command
+        sp.add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+        )
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (141 when stdout was closed early, as
+    ``sailnmpc list | head -1`` does, without a message)."""
+    try:
+        code = _main(argv)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+        return 141
+    return code
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass  # not a real file (a test's capture): nothing left to flush
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "duration", None) is not None and not args.duration > 0:
-        print("sailnmpc: error: --duration: expected a value > 0", file=sys.stderr)
+    if getattr(args, "out", None) is not None and not args.out.strip():
+        print("sailnmpc: error: --out: expected a path (got an empty string)", file=sys.stderr)
         return 2
     try:
         return int(args.fn(args))
+    except BrokenPipeError:
+        raise
     except (ScenarioError, OutputError) as err:
         if args.debug:
             traceback.print_exc()

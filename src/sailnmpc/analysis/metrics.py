@@ -16,9 +16,10 @@ import numpy as np
 
 from sailnmpc.core.angles import in_no_go
 from sailnmpc.core.angles import wrap_angles as _wrap
+from sailnmpc.core.state import S
 from sailnmpc.core.status import word_usable
 from sailnmpc.model.params import Limits
-from sailnmpc.sim.log import Result
+from sailnmpc.sim.log import Outcome, Result
 
 _TOL = 1e-9
 
@@ -90,8 +91,16 @@ def nogo_violations(result: Result, lim: Limits, tol_rad: float = 0.0) -> int:
 
 
 def basic_metrics(result: Result, lim: Limits, nogo_tol_rad: float = 0.0) -> dict[str, Any]:
-    """Metrics every run gets (names are a stable contract, see the README)."""
+    """Metrics every run gets (names are a stable contract, see the README).
+
+    ``max_abs_roll_deg`` is over the logged samples and, for a run that capsized, also the
+    state that ended it.
+    """
     x, y = result["x_m"], result["y_m"]
+    roll = np.abs(result["phi_rad"])
+    final = result.final_state
+    if result.outcome == Outcome.CAPSIZED and final is not None:
+        roll = np.append(roll, abs(final[S.PHI]))
     solve = result["solve_time_s"]
     words = result.status_words()
     counts: dict[str, int] = {}
@@ -100,10 +109,12 @@ def basic_metrics(result: Result, lim: Limits, nogo_tol_rad: float = 0.0) -> dic
     failures = sum(n for w, n in counts.items() if not word_usable(w))
     out: dict[str, Any] = {
         "steps": len(result),
-        "completed": result.termination == "completed",
+        "completed": result.outcome == Outcome.COMPLETED,
+        "outcome": result.outcome.value,
+        "capsized": result.outcome == Outcome.CAPSIZED,
         "termination": result.termination,
         "wall_time_s": result.wall_time_s,
-        "max_abs_roll_deg": float(np.degrees(np.max(np.abs(result["phi_rad"])))),
+        "max_abs_roll_deg": float(np.degrees(np.max(roll))),
         "mean_u_mps": float(np.mean(result["u_mps"])),
         "distance_m": float(np.sum(np.hypot(np.diff(x), np.diff(y)))),
         "solver_failures": failures,

@@ -31,6 +31,8 @@ td.num{text-align:right;font-variant-numeric:tabular-nums}tr.paper td{color:#555
 background:#f8f8ff}tr.section th{background:#e4e9f2}caption{text-align:left;font-weight:600;
 padding:.3em 0}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
 figcaption{color:#555;font-size:.9em}.bad{color:#b00;font-weight:600}code{font-size:.9em}
+.banner{border:2px solid #b00;background:#fdecea;color:#800;padding:.6em 1em;font-weight:600}
+.warn{border:1px solid #c90;background:#fff8e1;padding:.4em 1em .4em 2em}
 """
 
 _CAPTIONS = {  # also the order of the figures on the page (others follow by name)
@@ -199,8 +201,10 @@ def _figures(folder: Path, prefix: str = "") -> str:
 
 def _load_json(path: Path) -> dict:
     try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as err:
+        return json.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise ReportError(f"{path}: not UTF-8 text (byte {err.start})") from None
+    except (OSError, ValueError) as err:
         raise ReportError(f"{path}: cannot read: {err}".splitlines()[0]) from None
 
 
@@ -226,13 +230,31 @@ def _header(scenario: dict, kind: str) -> list[str]:
     ]
 
 
+def outcome_html(summary: dict, label: str = "") -> list[str]:
+    """A red banner when the run did not complete (capsized, diverged) and a list of the
+    run's warnings (``summary.json``'s ``metrics.termination`` and ``warnings``)."""
+    m = summary.get("metrics", {})
+    out = []
+    if not m.get("completed", True):
+        out.append(
+            f'<p class="banner">{_esc(label)}The run ended early: '
+            f"{_esc(m.get('termination', 'did not complete'))}; the metrics and figures cover "
+            "the run up to that moment.</p>"
+        )
+    warnings = summary.get("warnings") or []
+    if warnings:
+        items = "".join(f"<li>{_esc(label)}{_esc(w)}</li>" for w in warnings)
+        out.append(f'<ul class="warn">{items}</ul>')
+    return out
+
+
 def run_report_html(run_dir: Path) -> str:
     """The report page of a run folder (``summary.json`` + figures)."""
     summary = _load_json(run_dir / "summary.json")
     scen, m = summary.get("scenario", {}), summary.get("metrics", {})
     paper = scen.get("paper") or {}
     ctrl = (scen.get("controller") or {}).get("kind", "run")
-    body = _header(scen, f"{ctrl} run")
+    body = _header(scen, f"{ctrl} run") + outcome_html(summary)
     body += ["<h2>Key metrics</h2>", key_metrics_table({ctrl: m})]
     tab = tables.run_tables(m, paper)
     if "steady" in m:
@@ -257,6 +279,8 @@ def compare_report_html(run_dir: Path) -> str:
     scen = dict(first.get("scenario", {}))
     paper = scen.get("paper") or {}
     body = _header(scen, "controllers compared")
+    for name, sub_summary in summaries.items():
+        body += outcome_html(sub_summary, f"{name}: ")
     body += ["<h2>Key metrics</h2>", key_metrics_table(metrics)]
     if all("steady" in mm for mm in metrics.values()):
         body += ["<h2>Table 3 (ours beside the paper)</h2>"]

@@ -24,14 +24,14 @@ from sailnmpc.campaign.spec import CampaignSpec, RunSpec
 from sailnmpc.sim.outputs import atomic_output_dir
 
 
-def classify(metrics: dict[str, Any], capsize_deg: float) -> tuple[str, str]:
-    """``(status, message)`` of a finished simulation: ok, diverged or capsized."""
-    if not metrics.get("completed", False):
-        return "diverged", str(metrics.get("termination", "did not complete"))
-    roll = float(metrics.get("max_abs_roll_deg", float("nan")))
-    if not roll <= capsize_deg:
-        return "capsized", f"|roll| reached {roll:.1f} deg (capsize beyond {capsize_deg:g} deg)"
-    return "ok", ""
+def classify(metrics: dict[str, Any]) -> tuple[str, str]:
+    """``(status, message)`` of a finished simulation: ok, capsized or diverged, as the
+    simulation itself ended (``metrics["outcome"]``, :class:`~sailnmpc.sim.log.Outcome`:
+    the run stops when |roll| passes the scenario's ``plant.capsize_deg``)."""
+    if metrics.get("completed", False):
+        return "ok", ""
+    status = "capsized" if metrics.get("outcome") == "capsized" else "diverged"
+    return status, str(metrics.get("termination", "did not complete"))
 
 
 def is_done(out: Path, run: RunSpec) -> bool:
@@ -201,7 +201,7 @@ def write_campaign(
             for v in spec.variations
         ],
         "seeds": spec.seeds,
-        "capsize_deg": spec.capsize_deg,
+        "capsize_deg": spec.scenario.get("plant", {}).get("capsize_deg"),
         "report_metrics": list(spec.report_metrics),
         "totals": totals(entries, wall_time_s),
         "distributions": distributions(entries),

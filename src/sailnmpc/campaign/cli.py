@@ -12,8 +12,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from sailnmpc.scenarios.schema import ScenarioError
-
 EPILOG = """\
 examples:
   sailnmpc sweep paper-comb-robustness --out out/comb-robust
@@ -77,7 +75,9 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
     sp.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local'")
     sp.add_argument("--resume", action="store_true", help="skip runs already done in --out")
     sp.add_argument("--figures", action="store_true", help="write each run's figures too")
-    sp.add_argument("--capsize-deg", type=float, help="|roll| that counts as capsize (60)")
+    sp.add_argument(
+        "--capsize-deg", type=float, help="same as --set plant.capsize_deg=DEG (default 60)"
+    )
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(fn=cmd_sweep)
     return sp
@@ -88,13 +88,13 @@ def spec_from_args(args: argparse.Namespace) -> Any:
     from sailnmpc.campaign.edit import parse_overrides
     from sailnmpc.campaign.spec import build_campaign, load_campaign_file
 
-    if args.capsize_deg is not None and not 0.0 < args.capsize_deg <= 180.0:
-        raise ScenarioError(f"--capsize-deg: expected 0 < deg <= 180 (got {args.capsize_deg})")
     file_path = resolve_campaign(args.scenario)
     section = file_dir = None
     if file_path is not None:
         section, file_dir = load_campaign_file(file_path)
     overrides = parse_overrides(args.set)
+    if args.capsize_deg is not None:
+        overrides["plant.capsize_deg"] = args.capsize_deg
     if overrides:
         merged = dict(section.set) if section else {}
         merged.update(overrides)
@@ -113,7 +113,6 @@ def spec_from_args(args: argparse.Namespace) -> Any:
         rotate=args.rotate,
         mismatch=args.mismatch,
         figures=True if args.figures else None,
-        capsize_deg=args.capsize_deg,
     )
 
 

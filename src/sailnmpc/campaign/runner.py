@@ -4,8 +4,9 @@ Each run is a normal scenario run (:func:`execute_run`, executed in a worker); t
 writes each result atomically into ``DIR/runs/<run-id>/`` as soon as it arrives, so
 nothing finished is lost on Ctrl-C or a worker crash. A run is *done* iff its folder holds
 ``summary.json``; ``resume=True`` skips those. A run whose simulation raised, diverged or
-capsized gets ``failed.json`` (status and message) and never stops the campaign; runs that
-raised have no ``summary.json`` and are tried again on resume.
+capsized (``plant.capsize_deg`` of its scenario) gets ``failed.json`` (status and message)
+and never stops the campaign; runs that raised have no ``summary.json`` and are tried again
+on resume.
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ def execute_run(run: RunSpec) -> dict[str, Any]:
     from sailnmpc.api import summarize, write_run
     from sailnmpc.scenarios.build import build_setup
     from sailnmpc.sim.loop import simulate
+    from sailnmpc.sim.messages import casadi_warnings_collected
 
     try:
         scen = schema.parse_scenario(run.scenario, run.run_id)
@@ -65,9 +67,11 @@ def execute_run(run: RunSpec) -> dict[str, Any]:
         if run.controller_boat is not None:
             ctrl_boat = boat_of(schema.BoatSection.model_validate(run.controller_boat))
         setup = build_setup(scen, Path(run.base_dir), controller_boat=ctrl_boat)
-        result = simulate(setup)
+        with casadi_warnings_collected() as casadi_warnings:
+            result = simulate(setup)
+        result.extra.update(setup=setup, casadi_warnings=casadi_warnings)
         summary = summarize(scen, result)
-        status, message = classify(summary["metrics"], run.capsize_deg)
+        status, message = classify(summary["metrics"])
         summary["campaign"] = {
             "run_id": run.run_id,
             "values": run.values,

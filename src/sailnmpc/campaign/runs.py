@@ -121,5 +121,4 @@ def _one_run(spec: CampaignSpec, values: dict[str, Any], combo: tuple, seed: int
         base_dir=str(spec.base_dir),
         controller_boat=controller_boat,
         figures=spec.figures,
-        capsize_deg=spec.capsize_deg,
     )

@@ -25,7 +25,6 @@ Campaign files (strict like scenarios: an unknown key is a one-line error)::
     seeds = 8                        # seeds seed_start .. seed_start + seeds - 1
     seed_start = 1
     rotate_deg = [0, 45, 90]         # optional
-    capsize_deg = 60.0               # |roll| beyond this: the run failed (capsized)
     figures = false                  # each run's PNGs
     report_metrics = ["legs.2.x_e_settled_max_m"]  # optional: a per-run table in the report
     [campaign.set]                   # dotted overrides of the base scenario
@@ -41,7 +40,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -50,6 +48,7 @@ from pydantic import Field, ValidationError
 
 from sailnmpc.campaign.edit import drop_none, parse_assignment, parse_values, set_path
 from sailnmpc.scenarios import schema
+from sailnmpc.scenarios.bounds import SafeName
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.scenarios.sections import StrictModel
 
@@ -94,7 +93,6 @@ class RunSpec:
     base_dir: str
     controller_boat: dict[str, Any] | None = None
     figures: bool = False
-    capsize_deg: float = 60.0
 
     def fingerprint(self) -> str:
         """Hash of what determines the run's result (to check a resumed campaign)."""
@@ -112,7 +110,6 @@ class CampaignSpec:
     variations: list[Variation] = field(default_factory=list)
     seeds: list[int] = field(default_factory=lambda: [1])
     figures: bool = False
-    capsize_deg: float = 60.0
     description: str = ""
     report_metrics: list[str] = field(default_factory=list)
 
@@ -127,7 +124,7 @@ class CampaignSpec:
 class CampaignSection(StrictModel):
     """The ``[campaign]`` table of a campaign file (format in the module docstring)."""
 
-    name: str = Field(default="", description="defaults to the file's stem")
+    name: SafeName | Literal[""] = Field(default="", description="defaults to the file's stem")
     description: str = ""
     scenario: str = Field(min_length=1)
     seeds: Annotated[int, Field(ge=1, le=100_000)] = 1
@@ -137,7 +134,6 @@ class CampaignSection(StrictModel):
     mismatch: dict[str, Any] = Field(default_factory=dict)
     set: dict[str, Any] = Field(default_factory=dict)
     figures: bool = False
-    capsize_deg: Annotated[float, Field(gt=0.0, le=180.0, allow_inf_nan=False)] = 60.0
     report_metrics: list[Annotated[str, Field(pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")]] = (
         Field(default_factory=list, description="flattened metric names printed per run")
     )
@@ -162,20 +158,15 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 def is_campaign_file(path: Path) -> bool:
     """Whether a TOML file is a campaign (has a ``[campaign]`` table)."""
     try:
-        return "campaign" in tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError):
+        return "campaign" in schema.read_toml(Path(path))
+    except ScenarioError:
         return False
 
 
 def load_campaign_file(path: Path) -> tuple[CampaignSection, Path]:
     """Read and validate a campaign file; returns its section and folder (one-line errors)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as err:
-        raise ScenarioError(f"{path}: cannot read: {err.strerror}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(f"{path}: TOML syntax error: {err}") from None
+    data = schema.read_toml(path)
     try:
         section = CampaignFile.model_validate(data).campaign
     except ValidationError as err:
@@ -200,7 +191,6 @@ def build_campaign(
     rotate: str | None = None,
     mismatch: list[str] = (),
     figures: bool | None = None,
-    capsize_deg: float | None = None,
 ) -> CampaignSpec:
     """The campaign of a scenario (or of a campaign file's section) plus options.
 
@@ -218,8 +208,6 @@ def build_campaign(
         ``VALUES`` of the rotation in deg; replaces the file's ``rotate_deg``.
     figures : bool, optional
         Write each run's figures (default: the file's, else off).
-    capsize_deg : float, optional
-        |roll| beyond which a run counts as capsized (default 60).
 
     Returns
     -------
@@ -263,7 +251,6 @@ def build_campaign(
         variations=variations,
         seeds=list(range(start, start + n_seeds)),
         figures=figures if figures is not None else bool(sec and sec.figures),
-        capsize_deg=capsize_deg if capsize_deg is not None else (sec.capsize_deg if sec else 60.0),
         description=sec.description if sec else scen.scenario.description,
         report_metrics=list(sec.report_metrics) if sec else [],
     )

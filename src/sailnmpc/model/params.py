@@ -146,11 +146,14 @@ class Limits:
 @dataclass(frozen=True)
 class PlantConfig:
     """Integration settings: control sample ``sample_time_s`` (s), RK4 sub-step (s), and
-    the integrator (``"rk4"`` or ``"euler"``)."""
+    the integrator (``"rk4"`` or ``"euler"``); ``capsize_rad``: the |roll| (rad) beyond which
+    the boat has capsized, where the simulation stops (the 4-DOF model says nothing about a
+    capsized boat)."""
 
     sample_time_s: float = 0.1
     internal_step_s: float = 0.01
     method: str = "rk4"
+    capsize_rad: float = math.radians(60.0)
 
     def __post_init__(self) -> None:
         if not self.sample_time_s > 0:
@@ -159,3 +162,5 @@ class PlantConfig:
             raise ValueError("plant.internal_step_s: must be > 0")
         if self.method not in ("rk4", "euler"):
             raise ValueError("plant.method: expected 'rk4' or 'euler'")
+        if not 0.0 < self.capsize_rad <= math.pi:
+            raise ValueError("plant.capsize_deg: expected 0 < angle <= 180 deg")

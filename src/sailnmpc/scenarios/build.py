@@ -16,17 +16,16 @@ from sailnmpc.control.settings import PidGains
 from sailnmpc.core.state import N_SIM_STATE, S
 from sailnmpc.core.types import Controller, Reference, ReferenceSource, WindSample
 from sailnmpc.environment.wind import ConstantWind, CsvWind, PaperVariableWind, WindModel
-from sailnmpc.model.params import BOAT_PRESETS, BoatParams, Limits, PlantConfig
+from sailnmpc.model.params import BoatParams, Limits, PlantConfig
 from sailnmpc.model.plant import Plant
-from sailnmpc.scenarios import schema, sections
+from sailnmpc.scenarios import bounds, schema, sections
 from sailnmpc.sim.loop import Setup
 
 
 def boat_params(section: Any) -> BoatParams:
     """Boat preset with the scenario's overrides applied."""
-    overrides = {k: v for k, v in section.model_dump().items() if k != "preset" and v is not None}
     try:
-        return BOAT_PRESETS[section.preset]().replace(**overrides)
+        return bounds.boat_of(section)
     except ValueError as err:
         raise schema.ScenarioError(str(err)) from None
 
@@ -71,7 +70,7 @@ def wind_model(scen: schema.Scenario, base_dir: Path) -> WindModel:
     if not path.is_absolute():
         path = base_dir / path
     try:
-        return CsvWind(path)
+        return CsvWind(path, bounds.MAX_WIND_SPEED_MPS)
     except ValueError as err:
         raise schema.ScenarioError(str(err)) from None
 

@@ -1,7 +1,9 @@
 """Scenario schema: the TOML files people edit (degrees there, SI/radians everywhere else).
 
-Strict: an unknown key, a wrong type, a non-finite or out-of-range value is an error naming
-the field. :func:`load_scenario` turns any such problem into :class:`ScenarioError`, whose
+Strict: an unknown key, a wrong type (``true`` where a number belongs, ``1.5`` where an
+integer belongs), a non-finite or out-of-range value is an error naming the field, and so is
+a size beyond the limits below (they keep a typo from asking for petabytes or hours of
+compilation). :func:`load_scenario` turns any such problem into :class:`ScenarioError`, whose
 message is one line: ``FILE: FIELD: what was expected``.
 """
 
@@ -28,6 +30,13 @@ from sailnmpc.control.offset import SpeedIntegral
 from sailnmpc.control.settings import MpcSettings, PidGains
 from sailnmpc.guidance.los import GuidanceParams
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig
+from sailnmpc.scenarios.bounds import (
+    MIN_INTERNAL_STEP_S,
+    MIN_SAMPLE_TIME_S,
+    SafeName,
+    WindSpeed,
+    check_consistency,
+)
 from sailnmpc.scenarios.sections import CheckedSection, StrictModel, section_model
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
@@ -40,10 +49,10 @@ class ScenarioError(ValueError):
 
 
 class ScenarioMeta(StrictModel):
-    name: str = Field(min_length=1)
+    name: SafeName
     description: str = ""
     duration_s: PositiveFloat = 200.0
-    sample_time_s: PositiveFloat = 0.1
+    sample_time_s: Annotated[float, Field(ge=MIN_SAMPLE_TIME_S, allow_inf_nan=False)] = 0.1
     seed: Annotated[int, Field(ge=0)] = 1
 
 
@@ -61,8 +70,13 @@ PlantSection = section_model(
     PlantConfig,
     "PlantSection",
     exclude=("sample_time_s",),
-    constraints={"internal_step_s": PositiveFloat, "method": Literal["rk4", "euler"]},
-    doc="Plant integration (:class:`~sailnmpc.model.params.PlantConfig`).",
+    constraints={
+        "internal_step_s": Annotated[float, Field(ge=MIN_INTERNAL_STEP_S, allow_inf_nan=False)],
+        "method": Literal["rk4", "euler"],
+        "capsize_deg": Annotated[float, Field(gt=0.0, le=180.0, allow_inf_nan=False)],
+    },
+    doc="Plant integration and the roll at which the boat has capsized (the run then stops; "
+    ":class:`~sailnmpc.model.params.PlantConfig`).",
 )
 
 
@@ -106,7 +120,7 @@ LimitsSection = section_model(
 
 class ConstantWindSection(StrictModel):
     kind: Literal["constant"]
-    speed_mps: NonNegFloat = 12.0
+    speed_mps: WindSpeed = 12.0
     from_deg: FiniteFloat = 0.0
 
 
@@ -114,7 +128,7 @@ class PaperWindSection(StrictModel):
     """The paper's variable wind (Table 4): speed + sine + U(-1,1) noise, direction noise."""
 
     kind: Literal["paper-variable"]
-    speed_mps: NonNegFloat = 12.0
+    speed_mps: WindSpeed = 12.0
     from_deg: FiniteFloat = 0.0
     sine_amplitude_mps: NonNegFloat = 1.0
     sine_frequency_hz: NonNegFloat = 0.1
@@ -327,7 +341,7 @@ def format_validation_error(source: str, err: ValidationError) -> str:
     """First error of a pydantic ValidationError as ``SOURCE: FIELD: message`` (one line)."""
     first = err.errors()[0]
     path = _field_path(tuple(first["loc"]))
-    msg = first["msg"]
+    msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = "unknown key"
     got = first.get("input")
@@ -337,12 +351,20 @@ def format_validation_error(source: str, err: ValidationError) -> str:
 
 
 def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
-    """Validate a decoded TOML mapping; raises :class:`ScenarioError` (one line)."""
+    """Validate a decoded TOML mapping; raises :class:`ScenarioError` (one line).
+
+    Beyond the field types and ranges: every number finite, and the checks across fields
+    of :func:`sailnmpc.scenarios.bounds.check_consistency` (sizes, gusts, boat, limits).
+    """
     try:
         scen = Scenario.model_validate(data)
     except ValidationError as err:
         raise ScenarioError(format_validation_error(source, err)) from None
     _check_finite(data, source, "")
+    try:
+        check_consistency(scen)
+    except ValueError as err:
+        raise ScenarioError(f"{source}: {err}") from None
     return scen
 
 
@@ -359,13 +381,19 @@ def _check_finite(obj: Any, source: str, path: str) -> None:
 
 def load_scenario_file(path: Path) -> Scenario:
     """Read and validate a scenario TOML file; raises :class:`ScenarioError` (one line)."""
+    return parse_scenario(read_toml(path), str(path))
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Decode a UTF-8 TOML file; raises :class:`ScenarioError` (``FILE: what went wrong``)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8-sig")
     except OSError as err:
-        raise ScenarioError(f"{path}: cannot read: {err.strerror}") from None
+        raise ScenarioError(f"{path}: cannot read: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {err.start})") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"{path}: TOML syntax error: {err}") from None
-    return parse_scenario(data, str(path))

@@ -34,9 +34,11 @@ _ANGLE_SUFFIXES = (("_radps", "_degps"), ("_rad", "_deg"))
 
 
 class StrictModel(BaseModel):
-    """Base of every scenario section: unknown keys are errors, instances are frozen."""
+    """Base of every scenario section: unknown keys are errors, instances are frozen, and
+    types are strict (no ``true`` for a number, no ``1.5`` for an integer, no text for
+    either)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class CheckedSection(StrictModel):
@@ -98,7 +100,9 @@ def _annotation(hint: Any, floats: Any, meta: typing.Mapping[str, Any], degrees:
         return _annotation(inner, floats, meta, degrees) | None
     if hint is float or hint is int:
         return _bounded(hint, meta, degrees, floats)
-    if hint is str or hint is bool or (isinstance(hint, type) and issubclass(hint, enum.Enum)):
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        return Annotated[hint, Field(strict=False)]  # the file gives the value's string
+    if hint is str or hint is bool:
         return hint
     if typing.get_origin(hint) is tuple:
         item = _bounded(float, {"ge": meta.get("item_ge", 0.0)}, False, floats)

@@ -3,6 +3,10 @@
 One row per control sample ``k`` (time ``t_k = k T``): the state at ``t_k``, the actuator
 rates applied over ``[t_k, t_k + T)``, the wind held over the sample, the reference, and the
 controller's diagnostics. Column names carry their units.
+
+The wall-clock columns (:data:`TIMING_COLUMNS`) differ between identical runs; they are
+written to ``timing.csv`` beside ``timeseries.csv``, so a seeded run's ``timeseries.csv`` is
+byte-identical from run to run.
 """
 
 from __future__ import annotations
@@ -10,7 +14,7 @@ from __future__ import annotations
 import io
 import math
 from dataclasses import dataclass, field
-from enum import IntEnum
+from enum import IntEnum, StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -81,6 +85,8 @@ COLUMN_NAMES = (
     "iterations",
     "cost",
 )
+#: wall-clock columns: kept in memory, written to ``timing.csv`` instead of ``timeseries.csv``
+TIMING_COLUMNS = ("solve_time_s",)
 _STATE_TO_COL = (
     (S.X, Col.X),
     (S.Y, Col.Y),
@@ -120,17 +126,28 @@ _SCALAR_COLS = np.array(
 )
 
 
+class Outcome(StrEnum):
+    """How a run ended: all its samples, or early because the boat capsized (|roll| beyond
+    ``plant.capsize_deg``) or the model diverged (a non-finite state)."""
+
+    COMPLETED = "completed"
+    CAPSIZED = "capsized"
+    DIVERGED = "diverged"
+
+
 @dataclass
 class Result:
     """A finished (or early-ended) run.
 
     ``data`` has one row per logged sample and one column per name in ``columns``;
     ``statuses`` maps the integer codes of the ``solver_status`` column to words.
-    ``termination`` is ``"completed"`` or the reason the run ended early.
+    ``outcome`` says how the run ended; ``termination`` is ``"completed"`` or the reason in
+    words (one line).
     """
 
     data: np.ndarray
     statuses: list[str]
+    outcome: Outcome = Outcome.COMPLETED
     termination: str = "completed"
     final_state: np.ndarray | None = None
     wall_time_s: float = 0.0
@@ -153,19 +170,32 @@ class Result:
 
     def status_words(self) -> list[str]:
         """The ``solver_status`` column as words."""
-        return [self.statuses[int(c)] for c in self.data[:, Col.STATUS]]
+        return [self.statuses[int(c)] for c in self["solver_status"]]
 
     def to_csv_text(self) -> str:
-        """The log as CSV text (deterministic formatting, ``%.10g``)."""
+        """The log without the wall-clock columns as CSV text (``timeseries.csv``; formatting
+        ``%.10g``, so identical runs give identical bytes)."""
+        keep = [j for j, name in enumerate(self.columns) if name not in TIMING_COLUMNS]
+        return self._csv(keep)
+
+    def timing_csv_text(self) -> str:
+        """``t_s`` and the wall-clock columns as CSV text (``timing.csv``)."""
+        keep = [j for j, name in enumerate(self.columns) if name == "t_s"]
+        keep += [j for j, name in enumerate(self.columns) if name in TIMING_COLUMNS]
+        return self._csv(keep)
+
+    def _csv(self, keep: list[int]) -> str:
         buf = io.StringIO()
-        buf.write(",".join(self.columns) + "\n")
+        buf.write(",".join(self.columns[j] for j in keep) + "\n")
         words = self.statuses
-        for row in self.data:
+        status = self.columns.index("solver_status") if "solver_status" in self.columns else -1
+        integer = {self.columns.index(COLUMN_NAMES[c]) for c in _INTEGER_COLUMNS}
+        for row in self.data[:, keep]:
             cells = []
-            for j, value in enumerate(row):
-                if j == Col.STATUS:
+            for j, value in zip(keep, row, strict=True):
+                if j == status:
                     cells.append(words[int(value)])
-                elif j in _INTEGER_COLUMNS:
+                elif j in integer:
                     cells.append(str(int(value)))
                 elif math.isnan(value):
                     cells.append("nan")
@@ -175,8 +205,13 @@ class Result:
         return buf.getvalue()
 
     def to_frame(self) -> Any:
-        """The log as a pandas DataFrame (pandas is optional)."""
-        import pandas as pd  # noqa: PLC0415
+        """The log as a pandas DataFrame (pandas is optional: ``pip install pandas``)."""
+        try:
+            import pandas as pd  # noqa: PLC0415
+        except ImportError:
+            raise ImportError(
+                "Result.to_frame() needs pandas, an optional dependency: pip install pandas"
+            ) from None
 
         frame = pd.DataFrame(self.data, columns=list(self.columns))
         frame["solver_status"] = self.status_words()
@@ -184,18 +219,33 @@ class Result:
 
     @classmethod
     def from_csv(cls, path: Path) -> Result:
-        """Read a ``timeseries.csv`` written by :meth:`to_csv_text`."""
-        text = Path(path).read_text().splitlines()
+        """Read a ``timeseries.csv`` written by :meth:`to_csv_text` (and the wall-clock
+        columns of the ``timing.csv`` beside it, when there is one)."""
+        result = cls._from_csv(Path(path))
+        timing = Path(path).with_name("timing.csv")
+        if timing.is_file() and not set(TIMING_COLUMNS) & set(result.columns):
+            extra = cls._from_csv(timing)
+            names = [c for c in extra.columns if c in TIMING_COLUMNS]
+            if len(extra) == len(result) and names:
+                cols = [extra.columns.index(c) for c in names]
+                result.data = np.hstack([result.data, extra.data[:, cols]])
+                result.columns = (*result.columns, *names)
+        return result
+
+    @classmethod
+    def _from_csv(cls, path: Path) -> Result:
+        text = path.read_text().splitlines()
         header = tuple(text[0].split(","))
         statuses: list[str] = []
         rows = []
-        status_col = header.index("solver_status")
+        status_col = header.index("solver_status") if "solver_status" in header else -1
         for line in text[1:]:
             cells = line.split(",")
-            word = cells[status_col]
-            if word not in statuses:
-                statuses.append(word)
-            cells[status_col] = str(statuses.index(word))
+            if status_col >= 0:
+                word = cells[status_col]
+                if word not in statuses:
+                    statuses.append(word)
+                cells[status_col] = str(statuses.index(word))
             rows.append([float(c) for c in cells])
         data = np.array(rows, dtype=float).reshape(len(rows), len(header))
         return cls(data=data, statuses=statuses or ["ok"], columns=header)

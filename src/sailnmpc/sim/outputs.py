@@ -21,7 +21,8 @@ def atomic_output_dir(out_dir: Path) -> Iterator[Path]:
     """Yield a temporary folder; on success its files replace those in ``out_dir``.
 
     On any exception (including KeyboardInterrupt) the temporary folder is removed and
-    ``out_dir`` is left as it was.
+    ``out_dir`` is left as it was; an ``OSError`` while writing (a full disk, say) becomes
+    an :class:`OutputError` naming ``out_dir`` (and the file, when the system says which).
     """
     out_dir = Path(out_dir)
     parent = out_dir.resolve().parent
@@ -32,7 +33,15 @@ def atomic_output_dir(out_dir: Path) -> Iterator[Path]:
     except OSError as err:
         raise OutputError(f"{out_dir}: cannot write output folder: {err.strerror}") from None
     try:
-        yield tmp
+        try:
+            yield tmp
+        except OutputError:
+            raise
+        except OSError as err:
+            where = f" ({Path(err.filename).name})" if err.filename else ""
+            raise OutputError(
+                f"{out_dir}: cannot write the results{where}: {err.strerror or err}"
+            ) from None
         if out_dir.exists() and not out_dir.is_dir():
             raise OutputError(f"{out_dir}: exists and is not a folder")
         if not out_dir.exists():
