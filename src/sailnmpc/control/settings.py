@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
+from sailnmpc.core.settings import setting
 from sailnmpc.core.state import N_CTRL_STATE, N_INPUT
 
 
@@ -20,7 +22,7 @@ class PidGains:
     kp_heading: float = 0.6
     ki_heading: float = 0.0
     kd_heading: float = 0.0
-    sail_mode: str = "sheet"
+    sail_mode: Literal["sheet", "direct"] = "sheet"
 
     def __post_init__(self) -> None:
         if self.sail_mode not in ("sheet", "direct"):
@@ -43,18 +45,22 @@ class MpcSettings:
         R = diag(5, 0, 0, 0, 0, 10, 0, 10)).
     slack_linear, slack_quadratic : float
         Exact-penalty weights rho1, rho2 of the soft u and phi bounds (spec [A12]).
-    qp_solver : str
-        ``"qpoases"`` or ``"osqp"`` (CasADi ``conic`` plugins).
+    qp_solver : {"qpoases", "osqp"}
+        The QP solver (CasADi ``conic`` plugins).
     """
 
-    horizon: int = 30
+    horizon: int = setting(30, ge=1, le=500)
     sample_time_s: float = 0.1
-    P: tuple[float, ...] = (25.0, 10.0, 0.0, 0.0, 5.0, 10.0, 0.0, 10.0)
-    Q: tuple[float, ...] = (0.0, 1e-4)
-    R: tuple[float, ...] = (5.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 10.0)
-    slack_linear: float = 10.0
-    slack_quadratic: float = 1e3
-    qp_solver: str = "qpoases"
+    P: tuple[float, ...] = setting(
+        (25.0, 10.0, 0.0, 0.0, 5.0, 10.0, 0.0, 10.0), length=N_CTRL_STATE, item_ge=0.0
+    )
+    Q: tuple[float, ...] = setting((0.0, 1e-4), length=N_INPUT, item_ge=0.0)
+    R: tuple[float, ...] = setting(
+        (5.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 10.0), length=N_CTRL_STATE, item_ge=0.0
+    )
+    slack_linear: float = setting(10.0, ge=0.0)
+    slack_quadratic: float = setting(1e3, gt=0.0)
+    qp_solver: Literal["qpoases", "osqp"] = "qpoases"
 
     def __post_init__(self) -> None:
         if not isinstance(self.horizon, int) or self.horizon < 1:

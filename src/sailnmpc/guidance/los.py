@@ -11,9 +11,10 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 from sailnmpc.core.angles import in_no_go, wrap_angle
+from sailnmpc.core.settings import setting
 
 
 @dataclass(frozen=True)
@@ -68,31 +69,31 @@ class GuidanceParams:
         guidance (s); 0 disables it (the paper uses the instantaneous wind, spec 5.3).
     """
 
-    lookahead_m: float = 3.0
-    corridor_m: float = 10.0
-    overshoot_rad: float = math.radians(5.0)
-    k1: float = 0.1
-    k2: float = 0.1
-    k3: float = 0.1
-    k4: float = 0.05
-    u_min_mps: float = 0.3
-    no_go_half_rad: float = math.radians(45.0)
-    beta_max_rad: float = math.radians(15.0)
-    beta_u_min_mps: float = 0.3
-    denom_eps_m2: float = 1e-3
-    zigzag_cos_min: float = 0.2
-    zigzag_speed_floor: float = 0.0
-    min_tack_interval_s: float = 10.0
-    tack_lead_s: float = 3.0
-    corner_tack_s: float = 0.0
-    corner_plan_s: float = 0.0
-    tack_duration_s: float = 15.0
-    corner_lead_s: float = 0.0
-    los_lead_s: float = 0.0
-    tack_complete_tol_rad: float = math.radians(20.0)
-    zigzag_exit_margin_rad: float = math.radians(5.0)
-    zigzag_entry: str = "heading"
-    wind_filter_tau_s: float = 0.0
+    lookahead_m: float = setting(3.0, gt=0.0)
+    corridor_m: float = setting(10.0, gt=0.0)
+    overshoot_rad: float = setting(math.radians(5.0), ge=0.0)
+    k1: float = setting(0.1, ge=0.0)
+    k2: float = setting(0.1, ge=0.0)
+    k3: float = setting(0.1, ge=0.0)
+    k4: float = setting(0.05, ge=0.0)
+    u_min_mps: float = setting(0.3, gt=0.0)
+    no_go_half_rad: float = setting(math.radians(45.0), gt=0.0, lt=math.pi / 2)
+    beta_max_rad: float = setting(math.radians(15.0), ge=0.0)
+    beta_u_min_mps: float = setting(0.3, ge=0.0)
+    denom_eps_m2: float = setting(1e-3, gt=0.0)
+    zigzag_cos_min: float = setting(0.2, gt=0.0, le=1.0)
+    zigzag_speed_floor: float = setting(0.0, ge=0.0, lt=1.0)
+    min_tack_interval_s: float = setting(10.0, ge=0.0)
+    tack_lead_s: float = setting(3.0, ge=0.0)
+    corner_tack_s: float = setting(0.0, ge=0.0)
+    corner_plan_s: float = setting(0.0, ge=0.0)
+    tack_duration_s: float = setting(15.0, gt=0.0)
+    corner_lead_s: float = setting(0.0, ge=0.0)
+    los_lead_s: float = setting(0.0, ge=0.0)
+    tack_complete_tol_rad: float = setting(math.radians(20.0), ge=0.0)
+    zigzag_exit_margin_rad: float = setting(math.radians(5.0), ge=0.0)
+    zigzag_entry: Literal["heading", "los"] = "heading"
+    wind_filter_tau_s: float = setting(0.0, ge=0.0)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

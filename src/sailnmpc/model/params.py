@@ -9,6 +9,9 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Literal
+
+from sailnmpc.core.settings import setting
 
 
 @dataclass(frozen=True)
@@ -125,14 +128,14 @@ class Limits:
     sailable iff ``|wrap(psi - psi_tw)| >= no_go_half_rad``.
     """
 
-    u_min_mps: float = 0.0
-    u_max_mps: float = 3.0
-    roll_max_rad: float = math.radians(25.0)
-    no_go_half_rad: float = math.radians(45.0)
-    sail_max_rad: float = math.radians(90.0)
-    rudder_max_rad: float = math.radians(30.0)
-    sail_rate_max_radps: float = math.radians(10.0)
-    rudder_rate_max_radps: float = math.radians(10.0)
+    u_min_mps: float = setting(0.0, ge=0.0)
+    u_max_mps: float = setting(3.0, gt=0.0)
+    roll_max_rad: float = setting(math.radians(25.0), gt=0.0, le=math.pi / 2)
+    no_go_half_rad: float = setting(math.radians(45.0), ge=0.0, lt=math.pi / 2)
+    sail_max_rad: float = setting(math.radians(90.0), gt=0.0, le=math.pi / 2)
+    rudder_max_rad: float = setting(math.radians(30.0), gt=0.0, le=math.radians(60.0))
+    sail_rate_max_radps: float = setting(math.radians(10.0), gt=0.0)
+    rudder_rate_max_radps: float = setting(math.radians(10.0), gt=0.0)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -143,6 +146,11 @@ class Limits:
             raise ValueError("limits.u_max_mps: must exceed u_min_mps")
 
 
+#: shortest plant integration step (s) a scenario may ask for (with the limit on the steps per
+#: sample in :mod:`sailnmpc.scenarios.bounds`, it keeps a typo from hours of compilation)
+MIN_INTERNAL_STEP_S = 1e-4
+
+
 @dataclass(frozen=True)
 class PlantConfig:
     """Integration settings: control sample ``sample_time_s`` (s), RK4 sub-step (s), and
@@ -151,9 +159,9 @@ class PlantConfig:
     capsized boat)."""
 
     sample_time_s: float = 0.1
-    internal_step_s: float = 0.01
-    method: str = "rk4"
-    capsize_rad: float = math.radians(60.0)
+    internal_step_s: float = setting(0.01, ge=MIN_INTERNAL_STEP_S)
+    method: Literal["rk4", "euler"] = "rk4"
+    capsize_rad: float = setting(math.radians(60.0), gt=0.0, le=math.pi)
 
     def __post_init__(self) -> None:
         if not self.sample_time_s > 0:

@@ -17,9 +17,9 @@ from sailnmpc.scenarios.sections import build
 
 #: at most this many control samples per run (duration_s / sample_time_s): about 220 MB of log
 MAX_SAMPLES = 1_000_000
-#: shortest control sample (s) and shortest plant integration step (s)
+#: shortest control sample (s); the shortest plant integration step is
+#: :data:`sailnmpc.model.params.MIN_INTERNAL_STEP_S` (the range of ``PlantConfig.internal_step_s``)
 MIN_SAMPLE_TIME_S = 1e-3
-MIN_INTERNAL_STEP_S = 1e-4
 #: at most this many plant integration steps per control sample (the compiled step unrolls them)
 MAX_SUBSTEPS = 1000
 #: strongest wind (m/s) a run accepts, gusts included: far beyond hurricane force (32.7 m/s),

@@ -31,13 +31,12 @@ from sailnmpc.control.settings import MpcSettings, PidGains
 from sailnmpc.guidance.los import GuidanceParams
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig
 from sailnmpc.scenarios.bounds import (
-    MIN_INTERNAL_STEP_S,
     MIN_SAMPLE_TIME_S,
     SafeName,
     WindSpeed,
     check_consistency,
 )
-from sailnmpc.scenarios.sections import CheckedSection, StrictModel, section_model
+from sailnmpc.scenarios.sections import CheckedSection, StrictModel, section_model, setting_key
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -70,11 +69,6 @@ PlantSection = section_model(
     PlantConfig,
     "PlantSection",
     exclude=("sample_time_s",),
-    constraints={
-        "internal_step_s": Annotated[float, Field(ge=MIN_INTERNAL_STEP_S, allow_inf_nan=False)],
-        "method": Literal["rk4", "euler"],
-        "capsize_deg": Annotated[float, Field(gt=0.0, le=180.0, allow_inf_nan=False)],
-    },
     doc="Plant integration and the roll at which the boat has capsized (the run then stops; "
     ":class:`~sailnmpc.model.params.PlantConfig`).",
 )
@@ -95,25 +89,9 @@ class InitialSection(StrictModel):
     rudder_deg: FiniteFloat = 0.0
 
 
-def _angle(lo_open: bool, hi: float, hi_open: bool) -> Any:
-    lo = {"gt": 0.0} if lo_open else {"ge": 0.0}
-    up = {"lt": hi} if hi_open else {"le": hi}
-    return Annotated[float, Field(allow_inf_nan=False, **lo, **up)]
-
-
 LimitsSection = section_model(
     Limits,
     "LimitsSection",
-    constraints={
-        "u_min_mps": NonNegFloat,
-        "u_max_mps": PositiveFloat,
-        "roll_max_deg": _angle(True, 90.0, False),
-        "no_go_half_deg": _angle(False, 90.0, True),
-        "sail_max_deg": _angle(True, 90.0, False),
-        "rudder_max_deg": _angle(True, 60.0, False),
-        "sail_rate_max_degps": PositiveFloat,
-        "rudder_rate_max_degps": PositiveFloat,
-    },
     doc="Table 1 constraints (degrees in the file; :class:`~sailnmpc.model.params.Limits`).",
 )
 
@@ -160,10 +138,6 @@ class OpenLoopSection(StrictModel):
     schedule: list[OpenLoopStep] | None = None
 
 
-Diag8 = Annotated[list[NonNegFloat], Field(min_length=8, max_length=8)]
-Diag2 = Annotated[list[NonNegFloat], Field(min_length=2, max_length=2)]
-
-
 class _SolverBase(CheckedSection):
     """``[controller.solver]``: a table, or a short name (``"rti"``, ``"rti-exact"``, ...)."""
 
@@ -189,7 +163,7 @@ NmpcSection = section_model(
     extra={
         "solver": (SolverSection, Field(default_factory=SolverSection)),
         # the offset-free speed gain (a deviation; 0 = the paper's loop)
-        "speed_integral_per_s": (NonNegFloat, SpeedIntegral.gain_per_s),
+        "speed_integral_per_s": setting_key(SpeedIntegral, "gain_per_s"),
     },
     doc="NMPC problem (:class:`~sailnmpc.control.nmpc.problem.NmpcProblem`; the paper's "
     "Table 4 weights by default), its solver and the offset-free speed gain.",
@@ -200,7 +174,6 @@ PidSection = section_model(
     PidGains,
     "PidSection",
     kind="pid",
-    constraints={"sail_mode": Literal["sheet", "direct"]},
     doc="PID baseline (:class:`~sailnmpc.control.settings.PidGains`).",
 )
 MpcSection = section_model(
@@ -208,15 +181,6 @@ MpcSection = section_model(
     "MpcSection",
     kind="mpc",
     exclude=("sample_time_s",),
-    constraints={
-        "horizon": Annotated[int, Field(ge=1, le=500)],
-        "P": Diag8,
-        "Q": Diag2,
-        "R": Diag8,
-        "slack_linear": NonNegFloat,
-        "slack_quadratic": PositiveFloat,
-        "qp_solver": Literal["qpoases", "osqp"],
-    },
     doc="Linear MPC baseline (:class:`~sailnmpc.control.settings.MpcSettings`; the paper's "
     "Table 2 MPC weights by default).",
 )
@@ -265,18 +229,7 @@ ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discrim
 GuidanceSection = section_model(
     GuidanceParams,
     "GuidanceSection",
-    floats=NonNegFloat,  # GuidanceParams: every number is >= 0
     exclude=("no_go_half_rad",),  # the no-go zone of [limits] (spec [A2])
-    constraints={
-        "lookahead_m": PositiveFloat,
-        "corridor_m": PositiveFloat,
-        "u_min_mps": PositiveFloat,
-        "tack_duration_s": PositiveFloat,
-        "denom_eps_m2": PositiveFloat,
-        "zigzag_cos_min": Annotated[float, Field(gt=0.0, le=1.0)],
-        "zigzag_speed_floor": Annotated[float, Field(ge=0.0, lt=1.0)],
-        "zigzag_entry": Literal["heading", "los"],
-    },
     extra={"polar_margin": (Annotated[float, Field(gt=0.0, le=1.0)], 0.9)},  # spec [A15]
     doc="Guidance (paper Table 8; spec 5): the fields of "
     ":class:`~sailnmpc.guidance.los.GuidanceParams`, angles in degrees, and ``polar_margin``, "

@@ -6,11 +6,12 @@ except that an angle ``NAME_rad`` / rate ``NAME_radps`` appears in the file as `
 ``NAME_degps`` (degrees are for people, spec conventions); the section's defaults are the
 dataclass defaults (shown in degrees), and :func:`build` converts the validated section back
 into the dataclass (``math.radians`` of every degree field, lists to tuples). The dataclass's
-own ``__post_init__`` remains the final check; the section adds the range constraints a file
-is checked against at load time (``constraints``, or the bounds a field declares with
-:func:`sailnmpc.core.settings.setting`), so that a bad value is reported with the file and the
-field. Enum fields take their values' strings, ``X | None`` fields may be omitted, and a field
-whose type is itself a settings dataclass becomes a sub-table (``[controller.solver.rti]``).
+own ``__post_init__`` remains the final check; the section checks a file at load time against
+the range each field declares with :func:`sailnmpc.core.settings.setting` (the one place a
+setting's range is written), so that a bad value is reported with the file and the field.
+Enum fields take their values' strings, ``Literal`` fields their listed values, ``X | None``
+fields may be omitted, and a field whose type is itself a settings dataclass becomes a
+sub-table (``[controller.solver.rti]``).
 A section on :class:`CheckedSection` also runs the dataclass's ``__post_init__`` at load time
 (cross-field rules), so that its error names the table.
 """
@@ -25,9 +26,6 @@ import typing
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
-
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
-NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 
 #: (code suffix, file suffix) of the quantities the files give in degrees
 _ANGLE_SUFFIXES = (("_radps", "_degps"), ("_rad", "_deg"))
@@ -82,34 +80,52 @@ def _default(f: dataclasses.Field[Any]) -> Any:
     raise TypeError(f"{f.name}: a settings field needs a default")
 
 
-def _bounded(hint: Any, meta: typing.Mapping[str, Any], degrees: bool, floats: Any) -> Any:
+def _bound(value: float, degrees: bool) -> float:
+    """A bound in file units: radians shown in degrees (to 1e-9 deg, so that ``radians(60)``
+    is the bound 60 deg)."""
+    return round(math.degrees(value), 9) if degrees else float(value)
+
+
+def _bounded(hint: Any, meta: typing.Mapping[str, Any], degrees: bool) -> Any:
     """A number type with the bounds of a :func:`~sailnmpc.core.settings.setting` (in file
-    units), or ``floats`` / the plain type without bounds."""
-    unit = math.degrees if degrees else float
-    bounds: dict[str, Any] = {k: unit(meta[k]) for k in ("ge", "gt", "le", "lt") if k in meta}
+    units); floats are finite."""
+    bounds = {k: _bound(meta[k], degrees) for k in ("ge", "gt", "le", "lt") if k in meta}
     if hint is float:
-        return Annotated[float, Field(allow_inf_nan=False, **bounds)] if bounds else floats
+        return Annotated[float, Field(allow_inf_nan=False, **bounds)]
     return Annotated[hint, Field(**bounds)] if bounds else hint
 
 
-def _annotation(hint: Any, floats: Any, meta: typing.Mapping[str, Any], degrees: bool) -> Any:
-    """Pydantic type of a settings field without an explicit constraint."""
+def _annotation(hint: Any, meta: typing.Mapping[str, Any], degrees: bool) -> Any:
+    """Pydantic type of a settings field: its type with the range of its ``setting``."""
     args = typing.get_args(hint)
     if isinstance(hint, types.UnionType) and type(None) in args:
         (inner,) = [a for a in args if a is not type(None)]
-        return _annotation(inner, floats, meta, degrees) | None
+        return _annotation(inner, meta, degrees) | None
     if hint is float or hint is int:
-        return _bounded(hint, meta, degrees, floats)
+        return _bounded(hint, meta, degrees)
     if isinstance(hint, type) and issubclass(hint, enum.Enum):
         return Annotated[hint, Field(strict=False)]  # the file gives the value's string
     if hint is str or hint is bool:
         return hint
+    if typing.get_origin(hint) is Literal:
+        return hint
     if typing.get_origin(hint) is tuple:
-        item = _bounded(float, {"ge": meta.get("item_ge", 0.0)}, False, floats)
+        item = _bounded(float, {"ge": meta.get("item_ge", 0.0)}, False)
         items = types.GenericAlias(list, (item,))
         n = meta.get("length")
         return Annotated[items, Field(min_length=n, max_length=n)] if n else items
     raise TypeError(f"no schema type for {hint!r}")
+
+
+def setting_key(cls: type, name: str) -> tuple[Any, Any]:
+    """``(type, default)`` of field ``name`` of settings dataclass ``cls`` for a section that
+    carries it as an ``extra`` key (same range and default as in ``cls``'s own section)."""
+    (f,) = [f for f in dataclasses.fields(cls) if f.name == name]
+    _, degrees = file_key(name)
+    default = _default(f)
+    if degrees and default is not None:
+        default = _in_degrees(default, f"{cls.__name__}.{name}")
+    return _annotation(typing.get_type_hints(cls)[name], f.metadata, degrees), default
 
 
 def section_model(
@@ -118,8 +134,6 @@ def section_model(
     *,
     kind: str | None = None,
     exclude: tuple[str, ...] = (),
-    constraints: dict[str, Any] | None = None,
-    floats: Any = FiniteFloat,
     extra: dict[str, tuple[Any, Any]] | None = None,
     doc: str | None = None,
     base: type[StrictModel] = StrictModel,
@@ -129,18 +143,14 @@ def section_model(
     Parameters
     ----------
     cls : dataclass type
-        The source: field names, types and defaults (SI, radians).
+        The source: field names, types, defaults (SI, radians) and the ranges declared with
+        :func:`~sailnmpc.core.settings.setting`.
     name : str
         Name of the generated model (``"GuidanceSection"``).
     kind : str, optional
         Value of a required ``kind`` discriminator (controller tables).
     exclude : tuple of str
         Dataclass fields set elsewhere (e.g. ``sample_time_s`` from ``[scenario]``).
-    constraints : dict, optional
-        File key -> pydantic type with range constraints (default: ``floats`` for floats,
-        the field's type otherwise).
-    floats : type, optional
-        Pydantic type of the unconstrained float fields (default: any finite number).
     extra : dict, optional
         File key -> ``(type, default)`` of section keys that are not dataclass fields.
     doc : str, optional
@@ -151,7 +161,6 @@ def section_model(
         settings dataclasses are generated on the same kind of base.
     """
     hints = typing.get_type_hints(cls)
-    given = dict(constraints or {})
     fields: dict[str, Any] = {}
     if kind is not None:
         fields["kind"] = (Literal[kind], ...)
@@ -170,10 +179,7 @@ def section_model(
             default = _in_degrees(default, f"{cls.__name__}.{f.name}")
         if isinstance(default, tuple):  # the file's (and the dump's) form
             default = list(default)
-        annotation = given.pop(key, None) or _annotation(hint, floats, f.metadata, degrees)
-        fields[key] = (annotation, default)
-    if given:
-        raise TypeError(f"{name}: constraints for unknown keys {sorted(given)}")
+        fields[key] = (_annotation(hint, f.metadata, degrees), default)
     fields.update(extra or {})
     model = create_model(name, __base__=base, **fields)
     model.__doc__ = doc or f"Settings of :class:`{cls.__module__}.{cls.__name__}`."
