@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import (
-    BaseModel,
     Field,
     ValidationError,
     create_model,
@@ -36,7 +35,14 @@ from sailnmpc.scenarios.bounds import (
     WindSpeed,
     check_consistency,
 )
-from sailnmpc.scenarios.sections import CheckedSection, StrictModel, section_model, setting_key
+from sailnmpc.scenarios.sections import (
+    CheckedSection,
+    GeneratedSection,
+    SectionT,
+    StrictModel,
+    setting_key,
+    settings_section,
+)
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -55,23 +61,23 @@ class ScenarioMeta(StrictModel):
     seed: Annotated[int, Field(ge=0)] = 1
 
 
-def _boat_model() -> type[BaseModel]:
+def _boat_fields(stub: type[SectionT]) -> type[SectionT]:
+    """``stub`` with a ``preset`` and an optional override of every :class:`BoatParams` field."""
     fields: dict[str, Any] = {"preset": (Literal["seagull"], "seagull")}
     for f in dataclasses.fields(BoatParams):
         fields[f.name] = (FiniteFloat | None, None)
-    return create_model("BoatSection", __base__=StrictModel, **fields)
+    return create_model(stub.__name__, __base__=stub, **fields)
 
 
-BoatSection = _boat_model()
+@_boat_fields
+class BoatSection(GeneratedSection):
+    pass
 
 
-PlantSection = section_model(
-    PlantConfig,
-    "PlantSection",
-    exclude=("sample_time_s",),
-    doc="Plant integration and the roll at which the boat has capsized (the run then stops; "
-    ":class:`~sailnmpc.model.params.PlantConfig`).",
-)
+@settings_section(PlantConfig, exclude=("sample_time_s",))
+class PlantSection(GeneratedSection):
+    """Plant integration and the roll at which the boat has capsized (the run then stops;
+    :class:`~sailnmpc.model.params.PlantConfig`)."""
 
 
 class InitialSection(StrictModel):
@@ -89,11 +95,9 @@ class InitialSection(StrictModel):
     rudder_deg: FiniteFloat = 0.0
 
 
-LimitsSection = section_model(
-    Limits,
-    "LimitsSection",
-    doc="Table 1 constraints (degrees in the file; :class:`~sailnmpc.model.params.Limits`).",
-)
+@settings_section(Limits)
+class LimitsSection(GeneratedSection):
+    """Table 1 constraints (degrees in the file; :class:`~sailnmpc.model.params.Limits`)."""
 
 
 class ConstantWindSection(StrictModel):
@@ -138,8 +142,11 @@ class OpenLoopSection(StrictModel):
     schedule: list[OpenLoopStep] | None = None
 
 
-class _SolverBase(CheckedSection):
-    """``[controller.solver]``: a table, or a short name (``"rti"``, ``"rti-exact"``, ...)."""
+@settings_section(SolverOptions)
+class SolverSection(CheckedSection):
+    """``[controller.solver]`` and its ``rti``, ``ipopt``, ``hpipm`` tables
+    (:class:`~sailnmpc.control.nmpc.options.SolverOptions`), or a short name (``"rti"``,
+    ``"rti-exact"``, ...)."""
 
     @model_validator(mode="before")
     @classmethod
@@ -147,46 +154,34 @@ class _SolverBase(CheckedSection):
         return short_name_fields(data) if isinstance(data, str) else data
 
 
-SolverSection = section_model(
-    SolverOptions,
-    "SolverSection",
-    base=_SolverBase,
-    doc="``[controller.solver]`` and its ``rti``, ``ipopt``, ``hpipm`` tables "
-    "(:class:`~sailnmpc.control.nmpc.options.SolverOptions`), or a short name.",
-)
-NmpcSection = section_model(
+@settings_section(
     NmpcProblem,
-    "NmpcSection",
     kind="nmpc",
     exclude=("sample_time_s",),
-    base=CheckedSection,
     extra={
         "solver": (SolverSection, Field(default_factory=SolverSection)),
         # the offset-free speed gain (a deviation; 0 = the paper's loop)
         "speed_integral_per_s": setting_key(SpeedIntegral, "gain_per_s"),
     },
-    doc="NMPC problem (:class:`~sailnmpc.control.nmpc.problem.NmpcProblem`; the paper's "
-    "Table 4 weights by default), its solver and the offset-free speed gain.",
 )
+class NmpcSection(CheckedSection):
+    """NMPC problem (:class:`~sailnmpc.control.nmpc.problem.NmpcProblem`; the paper's
+    Table 4 weights by default), its solver and the offset-free speed gain."""
 
 
-PidSection = section_model(
-    PidGains,
-    "PidSection",
-    kind="pid",
-    doc="PID baseline (:class:`~sailnmpc.control.settings.PidGains`).",
-)
-MpcSection = section_model(
-    MpcSettings,
-    "MpcSection",
-    kind="mpc",
-    exclude=("sample_time_s",),
-    doc="Linear MPC baseline (:class:`~sailnmpc.control.settings.MpcSettings`; the paper's "
-    "Table 2 MPC weights by default).",
-)
+@settings_section(PidGains, kind="pid")
+class PidSection(GeneratedSection):
+    """PID baseline (:class:`~sailnmpc.control.settings.PidGains`)."""
+
+
+@settings_section(MpcSettings, kind="mpc", exclude=("sample_time_s",))
+class MpcSection(GeneratedSection):
+    """Linear MPC baseline (:class:`~sailnmpc.control.settings.MpcSettings`; the paper's
+    Table 2 MPC weights by default)."""
+
 
 ControllerSection = Annotated[
-    OpenLoopSection | PidSection | NmpcSection | MpcSection,  # type: ignore[valid-type]
+    OpenLoopSection | PidSection | NmpcSection | MpcSection,
     Field(discriminator="kind"),
 ]
 
@@ -226,15 +221,15 @@ class TrajectorySection(StrictModel):
 ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discriminator="kind")]
 
 
-GuidanceSection = section_model(
+@settings_section(
     GuidanceParams,
-    "GuidanceSection",
     exclude=("no_go_half_rad",),  # the no-go zone of [limits] (spec [A2])
     extra={"polar_margin": (Annotated[float, Field(gt=0.0, le=1.0)], 0.9)},  # spec [A15]
-    doc="Guidance (paper Table 8; spec 5): the fields of "
-    ":class:`~sailnmpc.guidance.los.GuidanceParams`, angles in degrees, and ``polar_margin``, "
-    "the fraction of the polar speed demanded at most (U_max = margin * polar, spec [A15]).",
 )
+class GuidanceSection(GeneratedSection):
+    """Guidance (paper Table 8; spec 5): the fields of
+    :class:`~sailnmpc.guidance.los.GuidanceParams`, angles in degrees, and ``polar_margin``,
+    the fraction of the polar speed demanded at most (U_max = margin * polar, spec [A15])."""
 
 
 class AnalysisSection(StrictModel):
@@ -255,7 +250,7 @@ class Scenario(StrictModel):
     """A whole validated scenario file."""
 
     scenario: ScenarioMeta
-    boat: BoatSection = Field(default_factory=BoatSection)  # type: ignore[valid-type]
+    boat: BoatSection = Field(default_factory=BoatSection)
     plant: PlantSection = Field(default_factory=PlantSection)
     initial: InitialSection = Field(default_factory=InitialSection)
     limits: LimitsSection = Field(default_factory=LimitsSection)

@@ -13,7 +13,9 @@ Enum fields take their values' strings, ``Literal`` fields their listed values, 
 fields may be omitted, and a field whose type is itself a settings dataclass becomes a
 sub-table (``[controller.solver.rti]``).
 A section on :class:`CheckedSection` also runs the dataclass's ``__post_init__`` at load time
-(cross-field rules), so that its error names the table.
+(cross-field rules), so that its error names the table. A module declares a section as a class
+decorated with :func:`settings_section` (name, docstring and validators from the class; fields
+from the dataclass), which a type checker sees as a class like any other.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ import enum
 import math
 import types
 import typing
-from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
@@ -39,14 +42,22 @@ class StrictModel(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
-class CheckedSection(StrictModel):
-    """A generated section whose dataclass rules (``__post_init__``) run at load time."""
-
-    settings_class: ClassVar[Any] = None
+class GeneratedSection(StrictModel):
+    """Base of a section generated from a settings dataclass: its fields exist at run time
+    only, so a type checker takes any attribute to be ``Any``."""
 
     if TYPE_CHECKING:  # the generated fields
 
         def __getattr__(self, name: str) -> Any: ...
+
+
+SectionT = TypeVar("SectionT", bound=GeneratedSection)
+
+
+class CheckedSection(GeneratedSection):
+    """A generated section whose dataclass rules (``__post_init__``) run at load time."""
+
+    settings_class: ClassVar[Any] = None
 
     @model_validator(mode="after")
     def _dataclass_rules(self) -> CheckedSection:
@@ -80,6 +91,9 @@ def _default(f: dataclasses.Field[Any]) -> Any:
     raise TypeError(f"{f.name}: a settings field needs a default")
 
 
+_BOUNDS = ("ge", "gt", "le", "lt")
+
+
 def _bound(value: float, degrees: bool) -> float:
     """A bound in file units: radians shown in degrees (to 1e-9 deg, so that ``radians(60)``
     is the bound 60 deg)."""
@@ -89,10 +103,12 @@ def _bound(value: float, degrees: bool) -> float:
 def _bounded(hint: Any, meta: typing.Mapping[str, Any], degrees: bool) -> Any:
     """A number type with the bounds of a :func:`~sailnmpc.core.settings.setting` (in file
     units); floats are finite."""
-    bounds = {k: _bound(meta[k], degrees) for k in ("ge", "gt", "le", "lt") if k in meta}
+    ge, gt, le, lt = (_bound(meta[k], degrees) if k in meta else None for k in _BOUNDS)
     if hint is float:
-        return Annotated[float, Field(allow_inf_nan=False, **bounds)]
-    return Annotated[hint, Field(**bounds)] if bounds else hint
+        return Annotated[float, Field(ge=ge, gt=gt, le=le, lt=lt, allow_inf_nan=False)]
+    if any(k in meta for k in _BOUNDS):
+        return Annotated[hint, Field(ge=ge, gt=gt, le=le, lt=lt)]
+    return hint
 
 
 def _annotation(hint: Any, meta: typing.Mapping[str, Any], degrees: bool) -> Any:
@@ -136,8 +152,8 @@ def section_model(
     exclude: tuple[str, ...] = (),
     extra: dict[str, tuple[Any, Any]] | None = None,
     doc: str | None = None,
-    base: type[StrictModel] = StrictModel,
-) -> type[StrictModel]:
+    base: type[GeneratedSection] = GeneratedSection,
+) -> type[GeneratedSection]:
     """The pydantic section of settings dataclass ``cls``.
 
     Parameters
@@ -156,7 +172,7 @@ def section_model(
     doc : str, optional
         Docstring of the section.
     base : type, optional
-        Base of the model: :class:`StrictModel`, or :class:`CheckedSection` (or a subclass
+        Base of the model: :class:`GeneratedSection`, or :class:`CheckedSection` (or a subclass
         adding validators) to run the dataclass's rules at load time; sub-tables of nested
         settings dataclasses are generated on the same kind of base.
     """
@@ -164,7 +180,7 @@ def section_model(
     fields: dict[str, Any] = {}
     if kind is not None:
         fields["kind"] = (Literal[kind], ...)
-    nested_base = CheckedSection if issubclass(base, CheckedSection) else StrictModel
+    nested_base = CheckedSection if issubclass(base, CheckedSection) else GeneratedSection
     for f in dataclasses.fields(cls):
         if f.name in exclude:
             continue
@@ -186,6 +202,35 @@ def section_model(
     if issubclass(model, CheckedSection):
         model.settings_class = cls
     return model
+
+
+def settings_section(
+    cls: type,
+    *,
+    kind: str | None = None,
+    exclude: tuple[str, ...] = (),
+    extra: dict[str, tuple[Any, Any]] | None = None,
+) -> Callable[[type[SectionT]], type[SectionT]]:
+    """Class decorator: the :func:`section_model` of settings dataclass ``cls``, generated on
+    the decorated class (a :class:`GeneratedSection` or :class:`CheckedSection` subclass, with
+    the section's name, docstring and any validators of its own) as base.
+    (``@settings_section(PlantConfig, exclude=("sample_time_s",))`` over
+    ``class PlantSection(GeneratedSection)``).
+    """
+
+    def generate(stub: type[SectionT]) -> type[SectionT]:
+        model = section_model(
+            cls,
+            stub.__name__,
+            kind=kind,
+            exclude=exclude,
+            extra=extra,
+            doc=stub.__doc__,
+            base=stub,
+        )
+        return typing.cast(type[SectionT], model)  # generated on ``stub``: a subclass of it
+
+    return generate
 
 
 def build(cls: type, section: BaseModel, **fixed: Any) -> Any:
