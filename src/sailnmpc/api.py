@@ -100,7 +100,7 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
                 result, sched[-1:], duration, steady_from - sched[-1][0]
             )[0]
     ends = _leg_ends(scen)
-    if ends is not None:
+    if ends is not None and isinstance(scen.reference, schema.TrajectorySection):
         speeds = [leg.speed_mps for leg in scen.reference.legs]
         m["legs"] = metrics.leg_metrics(result, ends, speeds, scen.analysis.leg_settle_s)
     expanded = scen.model_dump(mode="json")

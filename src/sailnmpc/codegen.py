@@ -17,7 +17,9 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, Protocol, cast
 
 import casadi as ca
 import numpy as np
@@ -43,7 +45,9 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> ca.Function
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(fun)
     code = gen.dump()
-    key = hashlib.sha256((code + " ".join(flags) + ca.__version__).encode()).hexdigest()[:20]
+    key = hashlib.sha256((code + " ".join(flags) + ca.CasadiMeta.version()).encode()).hexdigest()[
+        :20
+    ]
     folder = cache_dir()
     lib = folder / f"{name}_{key}.so"
     if not lib.exists():
@@ -64,6 +68,24 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> ca.Function
     return ca.external(name, str(lib))
 
 
+class ArgBuffer(Protocol):
+    """A ``casadi.FunctionBuffer`` as its Python wrapper takes it: one buffer (a
+    ``memoryview`` of a float64 array) per argument or result. (CasADi's stub lists the C++
+    ``(pointer, size)`` pair; the wrapper takes both from the buffer.)"""
+
+    def set_arg(self, i: int, a: memoryview, /) -> None: ...
+
+    def set_res(self, i: int, a: memoryview, /) -> None: ...
+
+    def stats(self) -> dict[str, Any]: ...
+
+
+def function_buffer(fun: ca.Function) -> tuple[ArgBuffer, Callable[[], None]]:
+    """The zero-copy buffer of ``fun`` and its evaluation call (``fun.buffer()``)."""
+    buf, evaluate = fun.buffer()
+    return cast(ArgBuffer, buf), evaluate
+
+
 class BufferedFunction:
     """Zero-copy evaluation of a dense CasADi Function.
 
@@ -75,11 +97,11 @@ class BufferedFunction:
         self.fun = fun
         self.inputs = [np.zeros(fun.numel_in(i)) for i in range(fun.n_in())]
         self.outputs = [np.zeros(fun.numel_out(j)) for j in range(fun.n_out())]
-        self._buf, self._eval = fun.buffer()
+        self._buf, self._eval = function_buffer(fun)
         for i, arr in enumerate(self.inputs):
-            self._buf.set_arg(i, memoryview(arr))
+            self._buf.set_arg(i, arr.data)
         for j, arr in enumerate(self.outputs):
-            self._buf.set_res(j, memoryview(arr))
+            self._buf.set_res(j, arr.data)
 
     def __call__(self) -> None:
         self._eval()

@@ -370,9 +370,10 @@ def animate(
     check_writable(gif.parent)
     _, anim = build_animation(result, summary, fps, speedup, max_frames, window_m, boat_scale)
     written = []
-    _save(anim, gif, animation.PillowWriter(fps=fps))
+    # matplotlib's stubs say fps: int; the writers take any positive frame rate (--fps 12.5)
+    _save(anim, gif, animation.PillowWriter(fps=fps))  # type: ignore[arg-type]
     written.append(gif)
     if mp4 is not None:
-        _save(anim, mp4, animation.FFMpegWriter(fps=fps, bitrate=800))
+        _save(anim, mp4, animation.FFMpegWriter(fps=fps, bitrate=800))  # type: ignore[arg-type]
         written.append(mp4)
     return written

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.projections.polar import PolarAxes
 
 from sailnmpc.analysis.plots import new_figure
 from sailnmpc.model.polar import Polar
@@ -28,6 +29,7 @@ def write_polar(polar: Polar, out_dir: Path) -> list[Path]:
 
     fig = new_figure((6.0, 6.0))
     ax = fig.add_subplot(projection="polar")
+    assert isinstance(ax, PolarAxes)
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
     theta = np.concatenate([-polar.twa_rad[::-1], polar.twa_rad[1:]])

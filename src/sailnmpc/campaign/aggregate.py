@@ -15,6 +15,7 @@ import json
 import math
 import os
 import re
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +59,7 @@ def record(out: Path, run: RunSpec, outcome: dict[str, Any]) -> None:
 def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
     """Nested metrics -> ``{"legs.1.x_e_mean_m": value, ...}`` (scalars only)."""
     out: dict[str, Any] = {}
+    items: Iterable[tuple[Any, Any]]
     if isinstance(obj, dict):
         items = obj.items()
     elif isinstance(obj, list):

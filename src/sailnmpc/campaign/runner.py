@@ -21,7 +21,7 @@ import sys
 import tempfile
 import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -32,6 +32,9 @@ from sailnmpc.campaign.runs import boat_of, expand
 from sailnmpc.campaign.spec import CampaignError, CampaignSpec, RunSpec
 from sailnmpc.scenarios import schema
 from sailnmpc.sim.outputs import check_writable
+
+#: ``(run, outcome)`` pairs as runs finish (a generator: closing it stops the workers)
+Outcomes = Generator[tuple[RunSpec, dict], None, None]
 
 # --------------------------------------------------------------------- one run
 
@@ -95,7 +98,12 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
 
 
-def local_outcomes(runs: list[RunSpec], workers: int | None) -> Iterator[tuple[RunSpec, dict]]:
+def _no_outcomes() -> Outcomes:
+    """The outcomes of an empty plan (every run done already)."""
+    yield from ()
+
+
+def local_outcomes(runs: list[RunSpec], workers: int | None) -> Outcomes:
     """Run on a local process pool; yields ``(run, outcome)`` as runs finish."""
     ctx = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
@@ -144,9 +152,7 @@ def open_dask(address: str, workers: int | None) -> tuple[Any, Any]:
         raise CampaignError(f"--dask {address}: cannot connect: {err}".splitlines()[0]) from None
 
 
-def dask_outcomes(
-    runs: list[RunSpec], client: Any, cluster: Any = None
-) -> Iterator[tuple[RunSpec, dict]]:
+def dask_outcomes(runs: list[RunSpec], client: Any, cluster: Any = None) -> Outcomes:
     """Run on a Dask ``client``; yields ``(run, outcome)`` as runs finish, then closes the
     client (and ``cluster`` if given)."""
     import distributed
@@ -281,10 +287,11 @@ def run_campaign(
             if conn[1] is not None:
                 conn[1].close()
         raise
+    source: Outcomes
     if conn is not None:
         source = dask_outcomes(todo, *conn)
     else:
-        source = local_outcomes(todo, workers) if todo else (x for x in ())
+        source = local_outcomes(todo, workers) if todo else _no_outcomes()
     start = time.perf_counter()
     ran: list[str] = []
     failures = 0

@@ -40,6 +40,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -187,9 +188,9 @@ def build_campaign(
     file_dir: Path | None = None,
     seeds: int | None = None,
     seed_start: int | None = None,
-    vary: list[str] = (),
+    vary: Sequence[str] = (),
     rotate: str | None = None,
-    mismatch: list[str] = (),
+    mismatch: Sequence[str] = (),
     figures: bool | None = None,
 ) -> CampaignSpec:
     """The campaign of a scenario (or of a campaign file's section) plus options.

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -35,7 +36,7 @@ from sailnmpc.model.params import BoatParams, Limits
 _NX, _NU, _NS = N_CTRL_STATE, N_INPUT, 2  # slacks per stage: xi_u, xi_phi
 
 
-def _qp_options(name: str) -> dict:
+def _qp_options(name: str) -> dict[str, Any]:
     if name == "osqp":
         return {
             "error_on_fail": False,
@@ -108,7 +109,7 @@ class LinearMpcController:
         x_ref = ca.vertcat(ud_p, 0, 0, 0, 0, psi_p, 0, 0)
 
         pw, qw, rw = (ca.DM(np.array(v)) for v in (s.P, s.Q, s.R))
-        cost = 0
+        cost = ca.SX(0)
         g, lbg, ubg = [xv[:, 0] - x0_p], [np.zeros(_NX)], [np.zeros(_NX)]
         for k in range(n):
             xk, uk, xn = xv[:, k], uv[:, k], xv[:, k + 1]
@@ -195,7 +196,8 @@ class LinearMpcController:
         elapsed = time.perf_counter() - t0
         iters = int(stats.get("iter_count", 0) or 0) if stats else 0
         w = np.asarray(sol["x"]).ravel() if sol is not None else None
-        if ok and w is not None and np.all(np.isfinite(w)):
+        plan: np.ndarray | None
+        if ok and sol is not None and w is not None and np.all(np.isfinite(w)):
             plan, status, detail, cost = w, SolveStatus.OK, "", float(sol["f"])
         else:
             plan, status, cost = fallback, SolveStatus.FALLBACK, math.nan

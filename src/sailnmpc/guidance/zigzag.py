@@ -183,7 +183,7 @@ class ZigzagStateMachine:
             else:
                 self.lateral_speed_mps += min(dt / 10.0, 1.0) * (speed - self.lateral_speed_mps)
         planning = goal is not None and goal.side != 0
-        if not planning:
+        if goal is None or not planning:
             self.corridor_m = p.corridor_m
         elif self.tack_complete and t >= self._t_plan:  # re-plan the boards left, at 1 Hz
             self._t_plan = t + 1.0 - 1e-9

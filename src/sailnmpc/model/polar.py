@@ -107,9 +107,9 @@ class Polar:
             grid, cols = self._tables
             col = cols.get(id(values))
             if col is not None:
-                w = math.pi - (math.pi - float(twa_rad)) % _TWO_PI  # (-pi, pi], as numpy
-                out = _interp(abs(w), grid, col)
-                return -out if odd and w < 0.0 else out
+                ws = math.pi - (math.pi - float(twa_rad)) % _TWO_PI  # (-pi, pi], as numpy
+                out = _interp(abs(ws), grid, col)
+                return -out if odd and ws < 0.0 else out
         a = np.asarray(twa_rad, dtype=float)
         w = np.pi - np.remainder(np.pi - a, 2.0 * np.pi)  # (-pi, pi], like wrap_angle
         out = np.interp(np.abs(w), self.twa_rad, values)

@@ -78,7 +78,7 @@ def casadi_warnings_collected(enabled: bool = True) -> Iterator[CasadiWarnings]:
         yield seen
         return
     original = sys.stderr
-    sys.stderr = _FilteredStderr(original, seen)  # type: ignore[assignment]
+    sys.stderr = _FilteredStderr(original, seen)
     try:
         yield seen
     finally:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from sailnmpc.codegen import BufferedFunction, compiled
+from sailnmpc.codegen import BufferedFunction, compiled, function_buffer
 from sailnmpc.control.nmpc.transcription import N_SOFT, Transcription
 from sailnmpc.core.state import N_CTRL_STATE, N_INPUT
 
@@ -43,9 +43,9 @@ class ConicQp:
         self.q_in = [src.get(c.name_in(i), np.zeros(c.nnz_in(i))) for i in range(c.n_in())]
         self.q_out = [np.zeros(c.nnz_out(j)) for j in range(c.n_out())]
         self._lam_a = self.q_out[[c.name_out(j) for j in range(c.n_out())].index("lam_a")]
-        self._buf, self._eval = c.buffer()
-        self._bind = [(self._buf.set_arg, i, memoryview(a)) for i, a in enumerate(self.q_in)]
-        self._bind += [(self._buf.set_res, j, memoryview(a)) for j, a in enumerate(self.q_out)]
+        self._buf, self._eval = function_buffer(c)
+        self._bind = [(self._buf.set_arg, i, a.data) for i, a in enumerate(self.q_in)]
+        self._bind += [(self._buf.set_res, j, a.data) for j, a in enumerate(self.q_out)]
         self.stats: dict = {}
 
     def step(
@@ -157,9 +157,9 @@ def qp_data_function(
         a_rows += gap + soft
     a_mat = ca.vertcat(*a_parts)[:, plist]
     outs = [
-        ca.vertcat(*hess.nonzeros()),
+        hess.get_nz(False, ca.Slice()),  # the nonzeros as a column
         grad,
-        ca.vertcat(*a_mat.nonzeros()),
+        a_mat.get_nz(False, ca.Slice()),
         ca.vertcat(*lb_parts),
         ca.vertcat(*ub_parts),
         ca.DM(tr.lbw[perm]) - w_lin[plist],

@@ -169,6 +169,7 @@ class NmpcController:
             else:
                 detail = f"{status.value}+{retry.status.value}"
         self.last_result = result
+        plan: np.ndarray | None
         if result.success:
             plan = result.w
             self._lam_g, self._lam_x = result.lam_g, result.lam_x

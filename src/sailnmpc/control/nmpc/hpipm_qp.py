@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -141,7 +142,8 @@ class HpipmQp:
         self.ubw = np.asarray(ubw, dtype=float).copy()
         fun, lay = qp_data(tr, self.ubw, eps, exact_hessian)
         self.data = BufferedFunction(compiled(fun) if codegen else fun)
-        self._lay, self._keep, n = lay, [], tr.horizon
+        self._lay, n = lay, tr.horizon
+        self._keep: list[object] = []  # the memory HPIPM points into, kept alive
         self.clipped = 0  # stages whose block the last step clipped
         self._blocks = (
             StageBlocks(lay.off, lay.dims["nu"], lay.dims["nx"], margin=max(eps, 1e-9))
@@ -163,11 +165,12 @@ class HpipmQp:
             arg = self._struct("d_ocp_qp_ipm_arg", [dim], dim)
             lib.d_ocp_qp_ipm_arg_set_default(MODES[opt.mode.value], arg)
             for name, value in {**ipm, "warm_start": warm}.items():
-                c_val = (_INT if ARG_SETTERS[name] else ctypes.c_double)(value)
+                c_val = _INT(int(value)) if ARG_SETTERS[name] else ctypes.c_double(value)
                 getattr(lib, f"d_ocp_qp_ipm_arg_set_{name}")(ctypes.addressof(c_val), arg)
             args.append(arg)
         ws = self._struct("d_ocp_qp_ipm_ws", [dim, args[0]], dim, args[0])
         bufs = {Buf.BLOCKS: self.data.outputs[0], Buf.CONST: lay.const, Buf.INTS: lay.ints}
+        self._set_args: list[ctypes.Array[Any] | int]
         self._set_args = [self._ptrs(bufs[lay.buf[f]], lay.off[f]) for f in QP_FIELDS]
         self._set_args.append(qp)
         for k in range(1, n + 1):  # masks (infinite sides); set_all leaves them alone

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
@@ -138,7 +138,7 @@ class IpoptSolver:
                     "mu_init": 1e-4,
                 }
             )
-        opts = {"expand": True, "print_time": False, "ipopt": ipopt}
+        opts: dict[str, Any] = {"expand": True, "print_time": False, "ipopt": ipopt}
         nlp = {"x": tr.w, "p": tr.p, "f": tr.objective, "g": tr.g}
         self._solver = ca.nlpsol("nmpc_ipopt", "ipopt", nlp, opts)
         self._lbw, self._ubw = ca.DM(tr.lbw), ca.DM(tr.ubw)
@@ -159,7 +159,7 @@ class IpoptSolver:
         """
         ubw = self.tr.ubw_soft if soft else self.tr.ubw
         w0 = np.clip(np.asarray(w0, dtype=float), self.tr.lbw, ubw)
-        args = {
+        args: dict[str, Any] = {
             "x0": w0,
             "p": np.asarray(p, dtype=float),
             "lbx": self._lbw,

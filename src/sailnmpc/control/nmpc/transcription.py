@@ -139,7 +139,9 @@ class Transcription:
         idx_x = np.zeros((n + 1, nx), dtype=int)
         idx_u = np.zeros((n, nu), dtype=int)
         idx_s = -np.ones((n + 1, N_SLACK), dtype=int)
-        xk_list, uk_list, sk_list = [], [], [None]
+        xk_list: list[ca.SX] = []
+        uk_list: list[ca.SX] = []
+        sk_list: list[ca.SX] = [ca.SX(0, 1)]  # stage 0 (x_0 fixed) has no slacks
         for k in range(n + 1):
             xk = ca.SX.sym(f"X_{k}", nx)
             parts.append(xk)
