@@ -267,7 +267,8 @@ def test_shipped_campaign_keeps_the_upwind_leg_upwind():
 @pytest.mark.parametrize(
     ("name", "count", "duration"),
     [("paper-comb-upwind", 20, 2000.0), ("paper-comb-wind-speed", 15, 2000.0),
-     ("paper-comb-seeds", 5, 3000.0)],
+     ("paper-comb-seeds", 5, 3000.0), ("comb-wind-speed", 9, 2000.0),
+     ("comb-any-start", 96, 3000.0)],
 )  # fmt: skip
 def test_shipped_acceptance_campaigns_expand(name, count, duration):
     from sailnmpc.campaign.cli import shipped_campaigns
@@ -322,3 +323,56 @@ def test_report_metrics_give_a_per_run_table(scenario_file, tmp_path):
     camp.write_text(f'[campaign]\nscenario = "{path}"\nreport_metrics = ["bad name"]\n')
     with pytest.raises(ScenarioError, match="report_metrics"):
         load_campaign_file(camp)
+
+
+ANY = """
+[campaign]
+scenario = "{scenario}"
+course_deg = [0, 90]
+rotate_deg = [0, 90]
+[campaign.choices.reference]
+point = {{ kind = "setpoints", schedule = [{{ t_s = 0.0, u_mps = 1.0, heading_deg = 10.0 }}] }}
+line = {{ kind = "trajectory", legs = [{{ duration_s = 5.0, speed_mps = 1, course_deg = 10.0 }}] }}
+[campaign.vary]
+"initial.heading_deg" = [30.0]
+"""
+
+
+def test_course_and_choice_axes_turn_the_reference_then_rotate_turns_all(scenario_file, tmp_path):
+    base = scenario_file(TINY)
+    path = tmp_path / "any.toml"
+    path.write_text(ANY.format(scenario=base.name))
+    section, folder = load_campaign_file(path)
+    runs = expand(build_campaign("", file_section=section, file_dir=folder))
+    assert len(runs) == 2 * 2 * 2
+    by_id = {r.run_id: r.scenario for r in runs}
+    point = by_id["reference=point_rotate=0_course=90_initial.heading_deg=30_seed=1"]
+    assert point["reference"]["schedule"][0]["heading_deg"] == 100.0  # course turns the ask
+    assert point["wind"]["from_deg"] == 0.0 and point["initial"]["heading_deg"] == 30.0
+    line = by_id["reference=line_rotate=90_course=90_initial.heading_deg=30_seed=1"]
+    # the axes apply as choice, set, course, rotate: the rotation turns the set heading too
+    assert line["reference"]["legs"][0]["course_deg"] == -170.0  # 10 + 90 + 90
+    assert line["initial"]["heading_deg"] == 120.0 and line["wind"]["from_deg"] == 90.0
+
+
+def test_shipped_any_course_and_comb_any_start_expand():
+    from sailnmpc.campaign.cli import shipped_campaigns
+
+    section, folder = load_campaign_file(shipped_campaigns()["any-course"])
+    runs = expand(build_campaign("", file_section=section, file_dir=folder))
+    assert len(runs) == 2 * 12 * 4 * 3
+    for run in runs:
+        ref = run.scenario["reference"]
+        asked = (ref.get("legs") or ref.get("schedule"))[0]
+        heading = asked.get("course_deg", asked.get("heading_deg"))
+        assert (heading - run.values["course"]) % 360.0 == pytest.approx(0.0)
+    section, folder = load_campaign_file(shipped_campaigns()["comb-any-start"])
+    runs = expand(build_campaign("", file_section=section, file_dir=folder))
+    assert len(runs) == 8 * 4 * 3
+    for run in runs:
+        scen = run.scenario
+        first = scen["reference"]["legs"][0]["course_deg"]
+        offset = (scen["initial"]["heading_deg"] - first) % 360.0
+        assert offset == pytest.approx((run.values["initial.heading_deg"] - 90.0) % 360.0)
+        upwind = scen["reference"]["legs"][1]["course_deg"] - scen["wind"]["from_deg"]
+        assert upwind % 360.0 == pytest.approx(0.0)

@@ -24,6 +24,22 @@ from sailnmpc.guidance.zigzag import ZigzagStateMachine, zigzag_heading, zigzag_
 
 DEG = math.pi / 180.0
 COMB = [(1000.0, 1.0, math.pi / 2), (1000.0, 0.5, 0.0), (1000.0, 1.0, -math.pi / 2)]
+#: the laws as these tests check them: the paper's (Table 8, spec 5) with the 3 s tack lead
+#: they were written for; the package's defaults add the README's deviations
+LAWS = {
+    "k4": 0.05,
+    "zigzag_speed_floor": 0.0,
+    "zigzag_tack_speed_mps": 0.0,
+    "tack_lead_s": 3.0,
+    "corner_tack_s": 0.0,
+    "corner_lead_s": 0.0,
+    "los_lead_s": 0.0,
+}
+
+
+def laws(**changes: float) -> GuidanceParams:
+    """:data:`LAWS` with ``changes``."""
+    return GuidanceParams(**{**LAWS, **changes})
 
 
 def kinematic_run(legs, wind_from, t_end, start=(0.0, 0.0), psi0=0.0, u0=0.5, leeway=0.0,
@@ -32,6 +48,7 @@ def kinematic_run(legs, wind_from, t_end, start=(0.0, 0.0), psi0=0.0, u0=0.5, le
     towards U_d = u_d / cos(beta), constant leeway angle; returns the guidance and a log
     [t, x_e, y_e, mode, tack, psi]."""
     rng = np.random.default_rng(seed)
+    params = laws() if params is None else params
     guid = TrajectoryGuidance(StraightLegTrajectory(legs), params, ConstantSpeedLimit(2.0))
     x, y = start
     psi, speed = psi0, u0
@@ -153,7 +170,7 @@ def test_trajectory_validation():
 
 
 def test_los_heading_analytic():
-    p = GuidanceParams()
+    p = laws()
     assert los_heading(0.3, 0.05, p.lookahead_m, p.lookahead_m) == pytest.approx(
         0.3 - 0.05 - math.pi / 4
     )
@@ -164,7 +181,7 @@ def test_los_heading_analytic():
 
 
 def test_lyapunov_speed_on_track_and_guards():
-    p = GuidanceParams()
+    p = laws()
     for x_e in (-5.0, -1.0, 1.0, 2.0):
         assert lyapunov_speed(1.0, x_e, 0.0, p) == pytest.approx(1.0 - p.k1 * x_e)
     # singular curve Delta x_e = y_e^2 falls back to U_A - k1 x_e
@@ -177,7 +194,7 @@ def test_lyapunov_speed_on_track_and_guards():
 
 
 def test_los_guidance_clamps_saturates_and_clips():
-    p = GuidanceParams()
+    p = laws()
     cmd = los_guidance(-2.0, 0.0, 0.5, 0.0, 1.0, 0.04, -math.pi / 2, 2.0, p)
     assert cmd.speed_mps == pytest.approx(1.2) and not cmd.saturated
     assert cmd.heading_rad == pytest.approx(0.46)
@@ -196,7 +213,7 @@ def test_los_guidance_clamps_saturates_and_clips():
     [(90, 0, 10.0, 50), (-90, 0, -10.0, -50), (290, 200, 10.0, 250), (110, 200, -10.0, 150)],
 )
 def test_los_no_go_clip_to_path_side(path_deg, wind_deg, y_e, expected_deg):
-    p = GuidanceParams()
+    p = laws()
     cmd = los_guidance(0.0, y_e, path_deg * DEG, 0.0, 1.0, 0.0, wind_deg * DEG, 2.0, p)
     assert cmd.clipped
     assert wrap_angle(cmd.heading_rad - expected_deg * DEG) == pytest.approx(0.0, abs=1e-12)
@@ -204,7 +221,7 @@ def test_los_no_go_clip_to_path_side(path_deg, wind_deg, y_e, expected_deg):
 
 
 def test_drift_angle_guards():
-    p = GuidanceParams()
+    p = laws()
     assert drift_angle(1.0, 0.1, 0.0, p) == pytest.approx(math.atan2(0.1, 1.0))
     assert drift_angle(1.0, 0.1, 0.5, p) == pytest.approx(math.atan2(0.1 * math.cos(0.5), 1.0))
     assert drift_angle(0.2, 0.1, 0.0, p) == 0.0  # slow: beta = 0
@@ -246,7 +263,7 @@ def test_los_closed_loop_other_courses(path_deg, wind_deg):
 
 
 def test_zigzag_heading_and_speed_laws():
-    p = GuidanceParams()
+    p = laws()
     assert zigzag_heading(0.0, 1, p) == pytest.approx(50 * DEG)
     assert zigzag_heading(0.0, -1, p) == pytest.approx(-50 * DEG)
     assert zigzag_heading(200 * DEG, 1, p) == pytest.approx(wrap_angle(250 * DEG))
@@ -257,7 +274,7 @@ def test_zigzag_heading_and_speed_laws():
 
 
 def test_state_machine_no_chattering_and_tack_completion():
-    p = GuidanceParams(min_tack_interval_s=10.0)
+    p = laws(min_tack_interval_s=10.0)
     zz = ZigzagStateMachine(p)
     assert zz.enter(0.0, 40 * DEG, 0.0, 0.0) == 1
     # y_e jitters around +d while the heading is still on the old tack: one switch only
@@ -278,16 +295,16 @@ def test_state_machine_no_chattering_and_tack_completion():
 
 
 def test_zigzag_entry_rules():
-    p = GuidanceParams()
+    p = laws()
     assert ZigzagStateMachine(p).enter(0.0, -30 * DEG, 0.0, 20 * DEG) == -1  # heading side
-    paper = GuidanceParams(zigzag_entry="los")
+    paper = laws(zigzag_entry="los")
     assert ZigzagStateMachine(paper).enter(0.0, -30 * DEG, 0.0, 20 * DEG) == 1  # LOS side
 
 
 def test_zigzag_kinematic_tack_count_matches_geometry():
     # fast point mass on the close-hauled tack from the start: lateral speed U sin(50 deg)
     # with U = U_A / cos(50 deg); tacks at y_e = +-d every 2 d / v_lat after the first at d
-    p = GuidanceParams(tack_lead_s=0.0)  # the paper switching rule on y_e
+    p = laws(tack_lead_s=0.0)  # the paper switching rule on y_e
     u_a = 0.5
     v_lat = u_a * math.tan(50 * DEG)
     guid, log = kinematic_run(
@@ -319,7 +336,7 @@ def test_zigzag_any_wind_direction(wind_deg, offset_deg):
     )
     assert set(log[:, 3]) == {2.0} and set(log[:, 4]) == {-1.0, 1.0}
     overshoot = 3.0 if offset_deg == 0.0 else 6.0
-    assert np.abs(log[:, 2]).max() <= GuidanceParams().corridor_m + overshoot
+    assert np.abs(log[:, 2]).max() <= laws().corridor_m + overshoot
     assert np.abs(log[1000:, 1]).mean() < 2.0  # keeps pace with the point along track
     assert guid.n_tacks >= 5
     # no chattering: crossing the 2 d corridor at U_max = 2 m/s takes >= 10 s
@@ -327,7 +344,7 @@ def test_zigzag_any_wind_direction(wind_deg, offset_deg):
 
 
 def test_zigzag_small_corridor_respects_guards():
-    p = GuidanceParams(corridor_m=0.5, min_tack_interval_s=10.0)
+    p = laws(corridor_m=0.5, min_tack_interval_s=10.0)
     guid, _ = kinematic_run([(300.0, 0.5, 0.0)], 0.0, 300.0, psi0=0.0, params=p, noise=5 * DEG)
     gaps = np.diff(guid.tack_times_s)
     assert guid.n_tacks >= 5 and gaps.min() >= p.min_tack_interval_s
@@ -354,7 +371,7 @@ def test_speed_limit_evaluated_at_reference_heading():
         return 1.5
 
     traj = StraightLegTrajectory([(100.0, 1.0, 90 * DEG), (100.0, 0.5, 0.0)])
-    guid = TrajectoryGuidance(traj, GuidanceParams(), limit)
+    guid = TrajectoryGuidance(traj, laws(), limit)
     state = np.array([1.0, 0, 0, 0, 0, 0.6, 0.0, 0.0, 0, 0])
     ref = guid(0.0, state, WindSample(12.0, 0.0))
     assert ref.mode == 1 and calls[-1] == pytest.approx(90 * DEG)
@@ -368,7 +385,7 @@ def test_speed_limit_evaluated_at_reference_heading():
 
 
 def test_wind_filter_smooths_direction():
-    p = GuidanceParams(wind_filter_tau_s=5.0)
+    p = laws(wind_filter_tau_s=5.0)
     guid = TrajectoryGuidance(StraightLegTrajectory([(100.0, 0.5, 0.0)]), p)
     state = np.array([1.0, 0, 0, 0, 0, 0.6, 0.0, 0.0, 0, 0])
     guid(0.0, state, WindSample(12.0, 0.0))
@@ -386,7 +403,7 @@ def test_corner_tack_reaches_the_corner_near_the_path(leg_s, next_course):
     corner_k = int(round(leg_s / 0.1)) - 1
     errs = {}
     for corner in (0.0, 8.0):
-        p = GuidanceParams(corner_tack_s=corner, tack_lead_s=0.0)
+        p = laws(corner_tack_s=corner, tack_lead_s=0.0)
         guid, log = kinematic_run(legs, 0.0, leg_s + 5.0, psi0=50 * DEG, u0=u0, rate=20 * DEG,
                                   tau_u=0.1, params=p)  # fmt: skip
         errs[corner] = abs(log[corner_k, 2])
@@ -413,7 +430,7 @@ def test_anticipated_leg_projects_the_reference_point_onto_the_next_line():
 
 
 def test_corner_lead_turns_early_but_logs_the_true_errors():
-    p = GuidanceParams(corner_lead_s=5.0)
+    p = laws(corner_lead_s=5.0)
     traj = StraightLegTrajectory(COMB)
     guid = TrajectoryGuidance(traj, p, ConstantSpeedLimit(2.0))
     state = np.array([1.0, 0, 0, 0, 0, 90 * DEG, 0.3, 996.0, 0, 0])  # on leg 1, 4 s to go
@@ -433,7 +450,7 @@ def test_los_lead_damps_the_overshoot_joining_a_line():
     legs = [(120.0, 1.0, 90 * DEG)]
     over = {}
     for lead in (0.0, 1.5):
-        p = GuidanceParams(los_lead_s=lead)
+        p = laws(los_lead_s=lead)
         _, log = kinematic_run(legs, 0.0, 120.0, start=(6.0, 0.0), psi0=135 * DEG, u0=1.0,
                                rate=5 * DEG, params=p)  # fmt: skip
         y_e = log[:, 2]

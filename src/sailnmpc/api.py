@@ -83,15 +83,20 @@ def _leg_ends(scen: schema.Scenario) -> list[float] | None:
 
 def summarize(scen: schema.Scenario, result: Result, controller: Any | None = None) -> dict:
     """The ``summary.json`` content: expanded scenario, metrics (``outcome``, ``termination``,
-    ...), ``warnings`` (one-line strings), ``unsailable`` (see :func:`run_warnings`), versions."""
+    ...), ``warnings`` (one-line strings), ``unsailable`` (see :func:`run_warnings`),
+    ``reduced_targets`` (leg speeds beyond the boat's reach and what was tracked instead,
+    :class:`~sailnmpc.guidance.feasible.ReducedTarget`), versions."""
     lim = limits(scen.limits)
     # the direction noise is drawn afresh every sample: the zone's edge jumps by up to 2 x amp
     noise = getattr(scen.wind, "direction_noise_deg", 0.0)
     m = metrics.basic_metrics(result, lim, math.radians(2.0 * noise))
     sched = _schedule(scen)
+    reference = getattr(result.extra.get("setup"), "reference", None)
     if sched is not None:
         settle = scen.analysis.settle_s
-        m["phases"] = metrics.phase_metrics(result, sched, scen.scenario.duration_s, settle)
+        asked = [e[2] for e in sched]
+        sched = list(getattr(reference, "entries", sched))  # as tracked (close-hauled)
+        m["phases"] = metrics.phase_metrics(result, sched, scen.scenario.duration_s, settle, asked)
         if scen.analysis.steady_from_s is not None:
             # a shortened run (``--duration``) takes its last quarter as the steady window
             duration = scen.scenario.duration_s
@@ -101,7 +106,10 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
             )[0]
     ends = _leg_ends(scen)
     if ends is not None and isinstance(scen.reference, schema.TrajectorySection):
-        speeds = [leg.speed_mps for leg in scen.reference.legs]
+        # the speeds tracked (a leg beyond the boat's reach tracks a reduced target)
+        trajectory = getattr(reference, "trajectory", None)
+        legs = trajectory.legs if trajectory is not None else scen.reference.legs
+        speeds = [leg.speed_mps for leg in legs]
         m["legs"] = metrics.leg_metrics(result, ends, speeds, scen.analysis.leg_settle_s)
     expanded = scen.model_dump(mode="json")
     if controller is not None:
@@ -112,6 +120,7 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
         "metrics": m,
         "warnings": warnings,
         "unsailable": unsailable,
+        "reduced_targets": [r.to_json_dict() for r in getattr(reference, "reduced_targets", ())],
         "versions": versions(),
     }
 
@@ -121,16 +130,24 @@ def run_warnings(scen: schema.Scenario, result: Result) -> tuple[list[dict], lis
 
     ``unsailable`` lists the set-points inside the no-go zone
     (:func:`sailnmpc.scenarios.checks.unsailable_setpoints`); ``warnings`` has one line for
-    each of them, then the ``notices`` (one-line strings) that the run's reference source and
-    controller gathered, if they have that attribute, then one line counting CasADi's
-    withheld warnings.
+    each of them that the reference source does not report itself (a set-point sailed
+    close-hauled instead, :mod:`sailnmpc.guidance.feasible`), then the ``notices`` (one-line
+    strings) that the run's reference source and controller gathered, if they have that
+    attribute, then one line counting CasADi's withheld warnings.
     """
     setup = result.extra.get("setup")
     unsailable = checks.unsailable_setpoints(scen, setup.wind if setup is not None else None)
-    warnings = [checks.unsailable_warning(e) for e in unsailable]
-    if setup is not None:
-        for part in (setup.reference, setup.controller):
-            warnings += [str(n) for n in getattr(part, "notices", ()) if str(n) not in warnings]
+    notices = [
+        str(n)
+        for part in ((setup.reference, setup.controller) if setup is not None else ())
+        for n in getattr(part, "notices", ())
+    ]
+    warnings = [
+        checks.unsailable_warning(e)
+        for e in unsailable
+        if not any(n.startswith(e["field"] + " ") for n in notices)
+    ]
+    warnings += [n for n in dict.fromkeys(notices) if n not in warnings]
     casadi_warnings = result.extra.get("casadi_warnings")
     if casadi_warnings is not None and casadi_warnings.count:
         warnings.append(casadi_warnings.summary())

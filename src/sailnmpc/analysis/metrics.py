@@ -134,11 +134,27 @@ def basic_metrics(result: Result, lim: Limits, nogo_tol_rad: float = 0.0) -> dic
     return out
 
 
+def made_good(result: Result, course_rad: float, mask: np.ndarray) -> float:
+    """Mean speed made good (m/s) along ``course_rad`` over the samples ``mask``: the
+    earth-frame velocity of paper Eq. 2 projected on the course,
+    ``u cos(psi - c) - v cos(phi) sin(psi - c)``."""
+    a = result["psi_rad"][mask] - course_rad
+    u, v, phi = result["u_mps"][mask], result["v_mps"][mask], result["phi_rad"][mask]
+    return float(np.mean(u * np.cos(a) - v * np.cos(phi) * np.sin(a)))
+
+
 def phase_metrics(
-    result: Result, schedule: list[tuple[float, float, float]], duration_s: float, settle_s: float
+    result: Result,
+    schedule: list[tuple[float, float, float]],
+    duration_s: float,
+    settle_s: float,
+    requested_rad: list[float] | None = None,
 ) -> list[dict[str, float]]:
     """Tables 5-7: per set-point phase (after ``settle_s``): |speed error| (m/s), |heading
-    error| (deg) and roll (deg, signed) max / min / mean, plus mean u, v and signed errors."""
+    error| (deg) and roll (deg, signed) max / min / mean, plus mean u, v and signed errors,
+    all against the schedule tracked; and ``made_good_mps``, the speed made good along the
+    heading asked for (``requested_rad``, default the schedule's: a heading inside the no-go
+    zone is tracked close-hauled, :mod:`sailnmpc.guidance.feasible`)."""
     t = result.t_s
     phases = []
     bounds = [s[0] for s in schedule] + [duration_s]
@@ -146,6 +162,7 @@ def phase_metrics(
         mask = (t >= t0 + settle_s - _TOL) & (t < bounds[i + 1] - _TOL)
         if not np.any(mask):
             continue
+        asked = psi_d if requested_rad is None else requested_rad[i]
         e_u = u_d - result["u_mps"][mask]
         e_psi = np.degrees(_wrap(psi_d - result["psi_rad"][mask]))
         roll = np.degrees(result["phi_rad"][mask])
@@ -159,7 +176,10 @@ def phase_metrics(
             "speed_error_signed_mean_mps": float(np.mean(e_u)),
             "heading_error_signed_mean_deg": float(np.mean(e_psi)),
             "roll_abs_max_deg": float(np.max(np.abs(roll))),
+            "made_good_mps": made_good(result, asked, mask),
         }
+        if asked != psi_d:
+            entry["heading_asked_deg"] = float(np.degrees(asked))
         entry.update(_stats(np.abs(e_u), "speed_error", "mps"))
         entry.update(_stats(np.abs(e_psi), "heading_error", "deg"))
         entry.update(_stats(roll, "roll", "deg"))
@@ -176,7 +196,9 @@ def leg_metrics(
     """Table 9: per leg, |x_e|, |y_e| and D = sqrt(x_e^2 + y_e^2) max / min / mean (m).
 
     Also, over the settled part of the leg (after its first ``settle_s`` seconds, the window
-    of the upwind-leg acceptance): ``x_e_settled_mean_m`` / ``x_e_settled_max_m`` (|x_e|, m)
+    of the upwind-leg acceptance): ``x_e_settled_mean_m`` / ``x_e_settled_max_m`` (|x_e|, m),
+    ``y_e_settled_mean_m`` (|y_e|, m), ``D_settled_mean_m`` / ``D_settled_max_m`` (m), and
+    ``D_first_mean_m`` over the first ``settle_s`` (m, e.g. joining the first leg)
     and, when ``leg_speeds_mps`` (the reference speed U_A of each leg) is given,
     ``made_good_mps``: the speed made good along the leg's course, U_A + (x_e(end) -
     x_e(start)) / duration (x_e signed, positive ahead of the reference point).
@@ -204,6 +226,14 @@ def leg_metrics(
             entry["settle_s"] = float(settle_s)
             entry["x_e_settled_mean_m"] = float(np.mean(np.abs(xs)))
             entry["x_e_settled_max_m"] = float(np.max(np.abs(xs)))
+            entry["y_e_settled_mean_m"] = float(np.mean(np.abs(result["y_e_m"][settled])))
+            d_settled = np.hypot(xs, result["y_e_m"][settled])
+            entry["D_settled_mean_m"] = float(np.mean(d_settled))
+            entry["D_settled_max_m"] = float(np.max(d_settled))
+            first = mask & ~settled
+            entry["D_first_mean_m"] = float(
+                np.mean(np.hypot(result["x_e_m"], result["y_e_m"])[first])
+            )
             if leg_speeds_mps is not None:
                 ts = t[settled]
                 slope = (xs[-1] - xs[0]) / (ts[-1] - ts[0])

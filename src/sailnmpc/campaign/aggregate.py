@@ -1,5 +1,5 @@
 """A campaign's run folders and their aggregate: ``campaign.json``, ``campaign.csv``, a text
-report, figures.
+report; the figures are drawn by :mod:`sailnmpc.campaign.figures`.
 
 Everything is read back from ``DIR/runs/<run-id>/`` (``summary.json``, ``failed.json``,
 ``timeseries.csv``), so a resumed campaign aggregates exactly like an uninterrupted one.
@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from sailnmpc.campaign.edit import numeric
 from sailnmpc.campaign.spec import CampaignSpec, RunSpec
 from sailnmpc.sim.outputs import atomic_output_dir
 
@@ -97,10 +98,6 @@ def run_entry(out: Path, run: RunSpec) -> dict[str, Any]:
     return entry
 
 
-def _numeric(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def distributions(entries: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     """Per numeric metric over the ``ok`` runs: n, mean, std, min, p5, p50, p95, max."""
     values: dict[str, list[float]] = {}
@@ -108,7 +105,7 @@ def distributions(entries: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
         if e["status"] != "ok":
             continue
         for k, v in e["metrics"].items():
-            if _numeric(v):
+            if numeric(v):
                 values.setdefault(k, []).append(float(v))
     out = {}
     for k in sorted(values):
@@ -140,7 +137,7 @@ def totals(entries: list[dict[str, Any]], wall_time_s: float) -> dict[str, Any]:
                 v
                 for e in entries
                 for k, v in e["metrics"].items()
-                if rx.fullmatch(k) and _numeric(v)
+                if rx.fullmatch(k) and numeric(v)
             )
         )
 
@@ -212,8 +209,12 @@ def write_campaign(
     _atomic_text(out / "campaign.json", json.dumps(agg, indent=1, sort_keys=True) + "\n")
     _atomic_text(out / "campaign.csv", csv_text(entries, keys))
     if any(e["metrics"] for e in entries):
-        box_figures(out, entries, keys)
-        tracks_figure(out, entries, keys, title=spec.name)
+        from sailnmpc.campaign import figures
+
+        figures.box_figures(out, entries, keys)
+        figures.tracks_figure(out, entries, keys, title=spec.name)
+        if "course" in keys:
+            figures.course_figure(out, entries, title=spec.name)
     return agg
 
 
@@ -284,117 +285,14 @@ def report_text(agg: dict[str, Any]) -> str:
         lines.append("Table 9 spread over the ok runs (mean +- std over runs):")
         lines += rows
     lines += per_run_rows(agg["runs"], agg.get("report_metrics", []))
+    if any(v["key"] == "course" for v in agg.get("variations", [])):
+        from sailnmpc.campaign.course import course_rows
+
+        lines += ["per course (median over initial headings and seeds; worst run's error):"]
+        lines += course_rows(agg["runs"])
     failed = [e for e in agg["runs"] if e["status"] != "ok"]
     for e in failed[:10]:
         lines.append(f"  failed {e['run_id']}: {e['status']}: {e['message']}")
     if len(failed) > 10:
         lines.append(f"  ... and {len(failed) - 10} more (see campaign.csv)")
     return "\n".join(lines)
-
-
-# ----------------------------------------------------------------------- figures
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def key_metrics(entries: list[dict[str, Any]]) -> list[str]:
-    """Metrics shown in the box plots: roll, speed and each leg's mean distance D."""
-    names = {k for e in entries for k in e["metrics"]}
-    legs = sorted(
-        (k for k in names if re.fullmatch(r"legs\.\d+\.D_mean_m", k)),
-        key=lambda k: int(k.split(".")[1]),
-    )
-    base = ["max_abs_roll_deg", "mean_u_mps"] + (legs or ["distance_m"])
-    return [k for k in base if k in names][:5]
-
-
-def box_figures(out: Path, entries: list[dict[str, Any]], keys: list[str]) -> list[Path]:
-    """``box_<variation>.png``: key metrics of the ok runs grouped by that variation's value
-    (``box_seed.png`` over seeds when nothing else varies)."""
-    plt = _pyplot()
-    ok = [e for e in entries if e["status"] == "ok"]
-    metrics = key_metrics(ok)
-    if not ok or not metrics:
-        return []
-    written = []
-    for key in keys or ["seed"]:
-        groups: dict[Any, list[dict[str, Any]]] = {}
-        for e in ok:
-            groups.setdefault(e["values"].get(key, e["seed"]), []).append(e)
-        labels = list(groups)
-        fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3.8), squeeze=False)
-        for ax, metric in zip(axes[0], metrics, strict=True):
-            data = [[g["metrics"].get(metric, np.nan) for g in groups[v]] for v in labels]
-            data = [[x for x in d if _numeric(x)] for d in data]
-            ax.boxplot(data, tick_labels=[f"{v:g}" if _numeric(v) else str(v) for v in labels])
-            ax.set_title(metric, fontsize=9)
-            ax.set_xlabel(key, fontsize=8)
-            ax.tick_params(axis="x", labelrotation=45, labelsize=7)
-        fig.tight_layout()
-        path = out / f"box_{re.sub(r'[^A-Za-z0-9._+-]', '-', key)}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        written.append(path)
-    return written
-
-
-def _track(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    try:
-        with path.open() as fh:
-            rows = csv.reader(fh)
-            header = next(rows)
-            ix, iy = header.index("x_m"), header.index("y_m")
-            xy = np.array([(float(r[ix]), float(r[iy])) for r in rows], dtype=float)
-    except (OSError, ValueError, StopIteration):
-        return None
-    return (xy[:, 0], xy[:, 1]) if xy.size else None
-
-
-def tracks_figure(
-    out: Path, entries: list[dict[str, Any]], keys: list[str], title: str = ""
-) -> Path:
-    """``tracks.png``: all runs' tracks overlaid (east right, north up), coloured by the
-    first variation's value; failed runs dashed red."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 7))
-    first = keys[0] if keys else None
-    values = list(dict.fromkeys(e["values"].get(first) for e in entries)) if first else [None]
-    cmap = plt.get_cmap("viridis", max(len(values), 2))
-    shown: set[Any] = set()
-    for e in entries:
-        xy = _track(out / "runs" / e["run_id"] / "timeseries.csv")
-        if xy is None:
-            continue
-        value = e["values"].get(first) if first else None
-        if e["status"] == "ok":
-            label = f"{first}={value:g}" if first and _numeric(value) else (first and str(value))
-            color = cmap(values.index(value))
-            ax.plot(
-                xy[1],
-                xy[0],
-                color=color,
-                lw=0.7,
-                alpha=0.7,
-                label=label if value not in shown else None,
-            )
-            shown.add(value)
-        else:
-            ax.plot(xy[1], xy[0], "r--", lw=0.7, alpha=0.8)
-    ax.set_xlabel("y east (m)")
-    ax.set_ylabel("x north (m)")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"{title}: {len(entries)} runs" if title else f"{len(entries)} runs")
-    if first and shown:
-        ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    path = out / "tracks.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

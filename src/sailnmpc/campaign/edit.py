@@ -28,6 +28,11 @@ def _scalar(text: str) -> Any:
     return t
 
 
+def numeric(v: Any) -> bool:
+    """A finite int or float (not a bool)."""
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _is_int_text(text: str) -> bool:
     return re.fullmatch(r"\s*[+-]?\d+\s*", text) is not None
 
@@ -157,11 +162,20 @@ def rotate_data(data: dict[str, Any], angle_deg: float, source: str) -> None:
     initial = data.setdefault("initial", {})
     initial["heading_deg"] = _wrap_deg(initial.get("heading_deg", 0.0) + angle_deg)
     turn_xy(initial, "x_m", "y_m")
+    turn_reference(data, angle_deg)
+    ref = data.get("reference") or {}
+    if ref.get("kind") == "trajectory":
+        turn_xy(ref, "start_x_m", "start_y_m")
+
+
+def turn_reference(data: dict[str, Any], angle_deg: float) -> None:
+    """Turn only what the boat is asked to sail (in place): every set-point heading and every
+    trajectory leg's course by ``angle_deg`` clockwise (the start point, the wind and the
+    initial state stay). A campaign's ``course_deg`` axis: with a base reference heading 0
+    and the wind from 0 the value is the course off the wind."""
     ref = data.get("reference") or {}
     for leg in ref.get("legs", []) if ref.get("kind") == "trajectory" else []:
         leg["course_deg"] = _wrap_deg(leg["course_deg"] + angle_deg)
-    if ref.get("kind") == "trajectory":
-        turn_xy(ref, "start_x_m", "start_y_m")
     for entry in ref.get("schedule", []) if ref.get("kind") == "setpoints" else []:
         entry["heading_deg"] = _wrap_deg(entry["heading_deg"] + angle_deg)
 

@@ -15,8 +15,9 @@ from sailnmpc.campaign.edit import (
     rotate_data,
     run_id,
     set_path,
+    turn_reference,
 )
-from sailnmpc.campaign.spec import CampaignError, CampaignSpec, RunSpec
+from sailnmpc.campaign.spec import APPLY_ORDER, CampaignError, CampaignSpec, RunSpec
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.schema import ScenarioError
 
@@ -87,13 +88,21 @@ def _one_run(spec: CampaignSpec, values: dict[str, Any], combo: tuple, seed: int
     data = json.loads(json.dumps(spec.scenario))
     _seed_data(data, seed)
     pending = []
-    for var, value in zip(spec.variations, combo, strict=True):
+    axes = sorted(zip(spec.variations, combo, strict=True), key=lambda a: APPLY_ORDER[a[0].kind])
+    for var, value in axes:
         src = f"--{'vary' if var.kind == 'set' else var.kind} {var.path}={format_value(value)}"
-        if var.kind == "rotate":
-            src = f"--rotate {format_value(value)}"
+        if var.kind in ("rotate", "course"):
+            src = f"--{var.kind} {format_value(value)}"
             if not isinstance(value, int | float) or isinstance(value, bool):
                 raise ScenarioError(f"{src}: the angle must be a number (deg)")
-            rotate_data(data, float(value), src)
+            if var.kind == "rotate":
+                rotate_data(data, float(value), src)
+            else:
+                turn_reference(data, float(value))
+        elif var.kind == "choice":
+            src = f"campaign.choices.{var.path}.{value}"
+            set_path(data, var.path, json.loads(json.dumps(var.options[value])), src)
+            schema.parse_scenario(drop_none(data), src)
         elif var.kind == "set":
             set_path(data, var.path, value, src)
             schema.parse_scenario(drop_none(data), src)

@@ -2,7 +2,7 @@
 
 A campaign is a base scenario, a list of :class:`Variation` (each a named list of values)
 and a list of wind seeds. Its runs are the cartesian product of the variations' values
-times the seeds. Three kinds of variation:
+times the seeds. Five kinds of variation:
 
 ``set``
     ``--vary wind.from_deg=0:360:45`` sets a dotted scenario field (plant *and* controller).
@@ -13,6 +13,17 @@ times the seeds. Three kinds of variation:
 ``mismatch``
     ``--mismatch boat.sail_area_m2=0.8,1.0,1.2`` multiplies the *plant's* boat parameter by
     the factor; the controller (and the guidance's polar) keep the nominal boat.
+``course``
+    ``course_deg = [0, 30, ...]`` (campaign files) turns only the reference (set-point
+    headings, leg courses) by the angle: with a base reference at 0 deg and the wind from 0,
+    the value is the desired course off the wind.
+``choice``
+    ``[campaign.choices.reference]`` names alternative values of one field (e.g. a
+    set-point table and a trajectory table); the run id carries the name.
+
+Whatever the order of the axes in run ids, a run applies them as choice, set, course,
+rotate, mismatch: ``--rotate`` turns the scenario the other axes made (an initial heading
+set relative to the first leg turns with it).
 
 Every run's scenario is re-validated with :func:`~sailnmpc.scenarios.schema.parse_scenario`
 before anything runs, so a bad field is a one-line :class:`ScenarioError` naming it. Each
@@ -27,12 +38,15 @@ Campaign files (strict like scenarios: an unknown key is a one-line error)::
     rotate_deg = [0, 45, 90]         # optional
     figures = false                  # each run's PNGs
     report_metrics = ["legs.2.x_e_settled_max_m"]  # optional: a per-run table in the report
+    course_deg = [0, 90, 180]        # optional: turn the reference only
     [campaign.set]                   # dotted overrides of the base scenario
     "scenario.duration_s" = 600.0
     [campaign.vary]                  # dotted field -> list of values
     "boat.mass_kg" = [200.0, 230.0]
     [campaign.mismatch]              # plant boat field -> list of factors
     "boat.sail_area_m2" = [0.8, 1.0, 1.2]
+    [campaign.choices.reference]     # field -> named alternatives
+    setpoint = { kind = "setpoints", schedule = [{ t_s = 0.0, u_mps = 1.0, heading_deg = 0.0 }] }
 """
 
 from __future__ import annotations
@@ -53,7 +67,10 @@ from sailnmpc.scenarios.bounds import SafeName
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.scenarios.sections import StrictModel
 
-VariationKind = Literal["set", "rotate", "mismatch"]
+VariationKind = Literal["set", "rotate", "mismatch", "course", "choice"]
+
+#: the order in which a run applies its axes (see the module docstring)
+APPLY_ORDER: dict[str, int] = {"choice": 0, "set": 1, "course": 2, "rotate": 3, "mismatch": 4}
 
 
 class CampaignError(ScenarioError):
@@ -68,11 +85,12 @@ class Variation:
     kind: VariationKind
     path: str
     values: tuple[Any, ...]
+    options: dict[str, Any] = field(default_factory=dict)  # choice: name -> value
 
     @property
     def key(self) -> str:
-        if self.kind == "rotate":
-            return "rotate"
+        if self.kind in ("rotate", "course"):
+            return self.kind
         if self.kind == "mismatch":
             return f"mismatch.{self.path}"
         return self.path
@@ -138,6 +156,8 @@ class CampaignSection(StrictModel):
     report_metrics: list[Annotated[str, Field(pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")]] = (
         Field(default_factory=list, description="flattened metric names printed per run")
     )
+    course_deg: list[schema.FiniteFloat] | None = Field(default=None, min_length=1)
+    choices: dict[str, dict[str, Any]] = Field(default_factory=dict)
 
 
 class CampaignFile(StrictModel):
@@ -228,8 +248,14 @@ def build_campaign(
     if sec:
         for key, value in _flatten(sec.set).items():
             set_path(data, key, value, f"campaign.set.{key}")
+        for key, named in sec.choices.items():
+            if not named:
+                raise ScenarioError(f"{name_or_path}: campaign.choices.{key}: no alternatives")
+            variations.append(Variation("choice", key, tuple(named), dict(named)))
         if sec.rotate_deg is not None and rotate is None:
             variations.append(Variation("rotate", "rotate", tuple(sec.rotate_deg)))
+        if sec.course_deg is not None:
+            variations.append(Variation("course", "course", tuple(sec.course_deg)))
         variations += [Variation("set", k, tuple(v)) for k, v in _flatten(sec.vary).items()]
         variations += [
             Variation("mismatch", k, tuple(v)) for k, v in _flatten(sec.mismatch).items()

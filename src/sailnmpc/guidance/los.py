@@ -21,6 +21,10 @@ from sailnmpc.core.settings import setting
 class GuidanceParams:
     """Parameters of the trajectory guidance (paper Table 8, spec sections 5 and 6.3).
 
+    The defaults are the configuration that works on scenarios nobody tuned for (the paper's
+    Table 8 plus the deviations of the README); the paper's literal values of the deviating
+    fields are :data:`sailnmpc.scenarios.presets.PAPER` (``[scenario] preset = "paper"``).
+
     Attributes
     ----------
     lookahead_m : LOS look-ahead distance Delta (m), "Sight = 3".
@@ -40,6 +44,9 @@ class GuidanceParams:
     zigzag_speed_floor : the zigzag speed law never asks for less than this fraction of U_max
         (a deviation: slowed to steerage speed close-hauled, the boat stalls and its next tack
         fails; 0 = the paper's clamp at ``u_min_mps``); must be < 1.
+    zigzag_tack_speed_mps : nor less than this speed (m/s; at most U_max): a deviation, in
+        light wind a boat slowed to ``zigzag_speed_floor * U_max`` stalls in its next tack
+        (8 m/s mean wind, floor 0.5: u down to 0.02-0.07 m/s); 0 = off (the paper).
     min_tack_interval_s : anti-chattering: minimum time between two tacks (s).
     corner_tack_s : when another leg follows, the zigzag also tacks towards the path once coming
         back would take the time left on the leg, ``|y_e| / |dy_e/dt| + corner_tack_s`` (s);
@@ -67,6 +74,13 @@ class GuidanceParams:
         or ``"los"`` (side of the LOS heading at entry, the paper's rule).
     wind_filter_tau_s : time constant of a circular low-pass filter on psi_tw used by the
         guidance (s); 0 disables it (the paper uses the instantaneous wind, spec 5.3).
+    target_fraction : a leg whose speed is beyond what the boat can make good in the leg's mean
+        wind tracks this fraction of that reach instead (a deviation; 0 = the legs as given,
+        the paper); see :mod:`sailnmpc.guidance.feasible`.
+    tack_efficiency : the share of the close-hauled boards' speed made good that the zigzag's
+        tacks leave (the reach of an upwind leg; measured 0.87-0.89 at 8-16 m/s).
+    nogo_setpoints : ``"close-hauled"``: a set-point heading inside the no-go zone is sailed
+        close-hauled on the nearer tack (a deviation); ``"as-given"``: the paper.
     """
 
     lookahead_m: float = setting(3.0, gt=0.0)
@@ -75,34 +89,40 @@ class GuidanceParams:
     k1: float = setting(0.1, ge=0.0)
     k2: float = setting(0.1, ge=0.0)
     k3: float = setting(0.1, ge=0.0)
-    k4: float = setting(0.05, ge=0.0)
+    k4: float = setting(0.5, ge=0.0)  # paper 0.05 (README, Deviations; presets.PAPER)
     u_min_mps: float = setting(0.3, gt=0.0)
     no_go_half_rad: float = setting(math.radians(45.0), gt=0.0, lt=math.pi / 2)
     beta_max_rad: float = setting(math.radians(15.0), ge=0.0)
     beta_u_min_mps: float = setting(0.3, ge=0.0)
     denom_eps_m2: float = setting(1e-3, gt=0.0)
     zigzag_cos_min: float = setting(0.2, gt=0.0, le=1.0)
-    zigzag_speed_floor: float = setting(0.0, ge=0.0, lt=1.0)
+    zigzag_speed_floor: float = setting(0.5, ge=0.0, lt=1.0)  # paper 0
+    zigzag_tack_speed_mps: float = setting(0.7, ge=0.0)  # paper 0
     min_tack_interval_s: float = setting(10.0, ge=0.0)
-    tack_lead_s: float = setting(3.0, ge=0.0)
-    corner_tack_s: float = setting(0.0, ge=0.0)
+    tack_lead_s: float = setting(4.0, ge=0.0)  # paper 0
+    corner_tack_s: float = setting(11.0, ge=0.0)  # paper 0
     corner_plan_s: float = setting(0.0, ge=0.0)
     tack_duration_s: float = setting(15.0, gt=0.0)
-    corner_lead_s: float = setting(0.0, ge=0.0)
-    los_lead_s: float = setting(0.0, ge=0.0)
+    corner_lead_s: float = setting(5.0, ge=0.0)  # paper 0
+    los_lead_s: float = setting(1.5, ge=0.0)  # paper 0
     tack_complete_tol_rad: float = setting(math.radians(20.0), ge=0.0)
     zigzag_exit_margin_rad: float = setting(math.radians(5.0), ge=0.0)
     zigzag_entry: Literal["heading", "los"] = "heading"
     wind_filter_tau_s: float = setting(0.0, ge=0.0)
+    target_fraction: float = setting(0.9, ge=0.0, le=1.0)  # paper 0
+    tack_efficiency: float = setting(0.88, gt=0.0, le=1.0)
+    nogo_setpoints: Literal["close-hauled", "as-given"] = "close-hauled"  # paper "as-given"
 
     def __post_init__(self) -> None:
+        choices = {
+            "zigzag_entry": ("heading", "los"),
+            "nogo_setpoints": ("close-hauled", "as-given"),
+        }
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if f.name == "zigzag_entry":
-                if value not in ("heading", "los"):
-                    raise ValueError(
-                        f"guidance.zigzag_entry: expected 'heading' or 'los', got {value!r}"
-                    )
+            if f.name in choices:
+                if value not in choices[f.name]:
+                    raise ValueError(f"guidance.{f.name}: expected one of {choices[f.name]}")
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"guidance.{f.name}: expected a number, got {value!r}")
@@ -113,6 +133,8 @@ class GuidanceParams:
                 raise ValueError(f"guidance.{name}: must be > 0")
         if self.zigzag_cos_min > 1.0:
             raise ValueError("guidance.zigzag_cos_min: must be <= 1")
+        if not 0.0 < self.tack_efficiency <= 1.0 or self.target_fraction > 1.0:
+            raise ValueError("guidance.tack_efficiency, target_fraction: must lie in (0, 1]")
         if self.zigzag_speed_floor >= 1.0:
             raise ValueError("guidance.zigzag_speed_floor: must be < 1")
         if not 0.0 < self.no_go_half_rad < math.pi / 2:

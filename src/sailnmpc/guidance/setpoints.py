@@ -37,6 +37,9 @@ class SetpointSchedule:
         first entry also applies before it (from the start).
     time_tol_s : an entry already applies at ``t_s - time_tol_s`` (s), which absorbs the
         rounding of sample times such as ``k * 0.1``.
+    notices : one-line notes about the schedule (e.g. a heading replaced by a close-hauled
+        one, :func:`sailnmpc.scenarios.guidance_build.setpoint_schedule`), kept as
+        :attr:`notices` for the run's warnings.
 
     Raises
     ------
@@ -44,7 +47,9 @@ class SetpointSchedule:
         Naming the offending field, e.g. ``reference.schedule[2].t_s``.
     """
 
-    def __init__(self, entries: Sequence[Any], time_tol_s: float = 1e-9) -> None:
+    def __init__(
+        self, entries: Sequence[Any], time_tol_s: float = 1e-9, notices: Sequence[str] = ()
+    ) -> None:
         items = list(entries)
         if not items:
             raise ValueError("reference.schedule: at least one entry is required")
@@ -58,6 +63,7 @@ class SetpointSchedule:
         self.entries: tuple[tuple[float, float, float], ...] = tuple(values)
         self._times = tuple(v[0] - float(time_tol_s) for v in values)
         self._refs = tuple(Reference(u_mps=v[1], psi_rad=v[2]) for v in values)
+        self.notices: tuple[str, ...] = tuple(notices)
 
     def reset(self) -> None:
         """Nothing to forget (stateless)."""

@@ -10,7 +10,7 @@ heading references u_d = U_d cos(beta), psi_d.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +18,7 @@ import numpy as np
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.types import Reference, WindSample
 from sailnmpc.guidance.corner import CornerGoal
+from sailnmpc.guidance.feasible import ReducedTarget
 from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading, side
 from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
 from sailnmpc.guidance.zigzag import (
@@ -76,6 +77,9 @@ class TrajectoryGuidance:
     speed_limit : callable ``(heading_rad, wind) -> U_max`` (m/s), e.g. ``Polar.u_max``;
         evaluated at psi_A in LOS mode and at the zigzag heading in zigzag mode (spec [A15]).
         Default ``ConstantSpeedLimit(2.0)``.
+    reduced_targets : the leg speeds that were beyond the boat's reach and were replaced in
+        ``trajectory`` (:class:`~sailnmpc.guidance.feasible.ReducedTarget`), reported once as
+        :attr:`notices`.
 
     Notes
     -----
@@ -94,8 +98,10 @@ class TrajectoryGuidance:
         trajectory: StraightLegTrajectory,
         params: GuidanceParams | None = None,
         speed_limit: Callable[[float, WindSample], float] | None = None,
+        reduced_targets: Sequence[ReducedTarget] = (),
     ) -> None:
         self.trajectory = trajectory
+        self.reduced_targets: tuple[ReducedTarget, ...] = tuple(reduced_targets)
         self.params = params if params is not None else GuidanceParams()
         self.speed_limit = speed_limit if speed_limit is not None else ConstantSpeedLimit(2.0)
         self.zigzag = ZigzagStateMachine(self.params)
@@ -109,6 +115,11 @@ class TrajectoryGuidance:
         self._wind_s = math.nan
         self._t_prev = math.nan
         self.last: GuidanceDiagnostics | None = None
+
+    @property
+    def notices(self) -> tuple[str, ...]:
+        """One line per reduced target (for the run's warnings)."""
+        return tuple(r.notice() for r in self.reduced_targets)
 
     @property
     def n_tacks(self) -> int:

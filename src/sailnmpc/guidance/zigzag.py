@@ -61,15 +61,20 @@ def zigzag_speed(
     U_d = (U_A - psi_A_dot y_e - k4 x_e) / cos(psi_d - psi_A + beta),
 
     with the cosine guarded at >= ``zigzag_cos_min`` and U_d clamped to [U_min, U_max] (m/s),
-    where U_min is the larger of ``u_min_mps`` and ``zigzag_speed_floor * U_max`` (a boat
-    ahead of its target keeps way on instead of stalling close-hauled; 0 = the paper).
-    ``u_max_mps`` below ``u_min_mps`` is raised to ``u_min_mps``.
+    where U_min is the largest of ``u_min_mps``, ``zigzag_speed_floor * U_max`` and
+    ``min(zigzag_tack_speed_mps, U_max)`` (a boat ahead of its target keeps way on instead of
+    stalling close-hauled or in its next tack; 0 = the paper). ``u_max_mps`` below
+    ``u_min_mps`` is raised to ``u_min_mps``.
     """
     c = math.cos(psi_d_rad - psi_a_rad + beta_rad)
     if c < params.zigzag_cos_min:
         c = params.zigzag_cos_min
     u_d = (u_a_mps - psi_a_dot_radps * y_e_m - params.k4 * x_e_m) / c
-    u_min = max(params.u_min_mps, params.zigzag_speed_floor * u_max_mps)
+    u_min = max(
+        params.u_min_mps,
+        params.zigzag_speed_floor * u_max_mps,
+        min(params.zigzag_tack_speed_mps, u_max_mps),
+    )
     u_max = u_max_mps if u_max_mps > u_min else u_min
     return u_min if u_d < u_min else (u_max if u_d > u_max else u_d)
 

@@ -85,20 +85,19 @@ class _FixedReference:
         return Reference(math.nan, math.nan)
 
 
-def reference_source(scen: schema.Scenario, boat: BoatParams, lim: Limits) -> ReferenceSource:
-    """Set-point schedule or trajectory guidance of the ``[reference]`` table."""
+def reference_source(
+    scen: schema.Scenario, boat: BoatParams, lim: Limits, wind: WindModel
+) -> ReferenceSource:
+    """Set-point schedule or trajectory guidance of the ``[reference]`` table (``wind``: the
+    run's wind model, whose mean decides what the boat can reach)."""
     ref = scen.reference
     if ref is None:
         return _FixedReference()
+    from sailnmpc.scenarios.guidance_build import setpoint_schedule, trajectory_guidance
+
     if isinstance(ref, schema.SetpointsSection):
-        from sailnmpc.guidance.setpoints import SetpointSchedule
-
-        return SetpointSchedule(
-            [(e.t_s, e.u_mps, math.radians(e.heading_deg)) for e in ref.schedule]
-        )
-    from sailnmpc.scenarios.guidance_build import trajectory_guidance
-
-    return trajectory_guidance(scen, ref, boat, lim)
+        return setpoint_schedule(scen, ref, lim, wind)
+    return trajectory_guidance(scen, ref, boat, lim, wind)
 
 
 def controller(section: Any, scen: schema.Scenario, boat: BoatParams, lim: Limits) -> Controller:
@@ -152,10 +151,11 @@ def build_setup(
         raise schema.ScenarioError(str(err)) from None
     ctrl_boat = controller_boat or boat
     section = controller_section or scen.controller
+    wind = wind_model(scen, base_dir)
     return Setup(
         plant=plant,
-        wind=wind_model(scen, base_dir),
-        reference=reference_source(scen, ctrl_boat, lim),
+        wind=wind,
+        reference=reference_source(scen, ctrl_boat, lim, wind),
         controller=controller(section, scen, ctrl_boat, lim),
         duration_s=scen.scenario.duration_s,
         initial_state=initial_state(scen.initial),

@@ -1,14 +1,23 @@
-"""Build trajectory guidance (paper Section 4) from a scenario: trajectory, parameters and the
-speed bound U_max from the boat's speed polar (spec [A15])."""
+"""Build the reference of a scenario: trajectory guidance (paper Section 4) with its
+parameters and the speed bound U_max from the boat's speed polar (spec [A15]), or a set-point
+schedule; both with targets the boat can reach (:mod:`sailnmpc.guidance.feasible`)."""
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from sailnmpc.core.types import ReferenceSource
+import numpy as np
+
+from sailnmpc.core.types import ReferenceSource, WindSample
+from sailnmpc.environment.wind import WindModel
+from sailnmpc.guidance.feasible import ReducedTarget, close_hauled, reachable_speed
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios import schema, sections
 from sailnmpc.scenarios.schema import ScenarioError
+
+if TYPE_CHECKING:
+    from sailnmpc.model.polar import Polar
 
 
 def polar_wind_speed(scen: schema.Scenario) -> float:
@@ -18,10 +27,114 @@ def polar_wind_speed(scen: schema.Scenario) -> float:
     return speed if speed > 0.5 else 12.0
 
 
-def trajectory_guidance(
-    scen: schema.Scenario, ref: schema.TrajectorySection, boat: BoatParams, lim: Limits
+def mean_wind(scen: schema.Scenario, wind: WindModel, t0_s: float, t1_s: float) -> WindSample:
+    """The mean wind over ``[t0_s, t1_s]``: the ``[wind]`` table's speed and direction for
+    constant and paper-variable wind (their noise and sine have zero mean), else the CSV
+    series sampled every second (speed averaged, direction as a circular mean)."""
+    w = scen.wind
+    if isinstance(w, schema.ConstantWindSection | schema.PaperWindSection):
+        return WindSample(w.speed_mps, math.radians(w.from_deg))
+    times = np.arange(t0_s, max(t1_s, t0_s) + 1e-9, 1.0)
+    samples = [wind.at(float(t)) for t in times]
+    c = sum(math.cos(x.from_rad) for x in samples)
+    s = sum(math.sin(x.from_rad) for x in samples)
+    return WindSample(float(np.mean([x.speed_mps for x in samples])), math.atan2(s, c))
+
+
+def _board_rad(scen: schema.Scenario, lim: Limits) -> float:
+    """The zigzag's close-hauled angle off the wind, psi_zone / 2 + theta (rad, spec 5.3)."""
+    return lim.no_go_half_rad + math.radians(scen.guidance.overshoot_deg)
+
+
+def reachable_legs(
+    scen: schema.Scenario,
+    ref: schema.TrajectorySection,
+    lim: Limits,
+    polar: Polar,
+    wind: WindModel,
+) -> tuple[list[tuple[float, float, float]], list[ReducedTarget]]:
+    """The legs ``(duration_s, speed_mps, course_rad)`` with every speed beyond the boat's
+    reach in the leg's mean wind replaced by ``guidance.target_fraction`` of that reach
+    (:func:`~sailnmpc.guidance.feasible.reachable_speed`), and the replacements made."""
+    g = scen.guidance
+    legs, reduced = [], []
+    t = 0.0
+    for i, leg in enumerate(ref.legs):
+        course = math.radians(leg.course_deg)
+        speed = leg.speed_mps
+        if g.target_fraction > 0.0:
+            mw = mean_wind(scen, wind, t, t + leg.duration_s)
+            reach, upwind = reachable_speed(
+                polar,
+                course,
+                mw.speed_mps,
+                mw.from_rad,
+                lim.no_go_half_rad,
+                _board_rad(scen, lim),
+                g.tack_efficiency,
+                lim.u_max_mps,
+            )
+            if speed > reach:
+                target = g.target_fraction * reach
+                reduced.append(
+                    ReducedTarget(
+                        f"reference.legs[{i}].speed_mps",
+                        speed,
+                        reach,
+                        target,
+                        polar.best_vmg_mps * mw.speed_mps / polar.wind_speed_mps,
+                        upwind,
+                        mw.speed_mps,
+                        mw.from_rad,
+                    )
+                )
+                speed = target
+        legs.append((leg.duration_s, speed, course))
+        t += leg.duration_s
+    return legs, reduced
+
+
+def setpoint_schedule(
+    scen: schema.Scenario, ref: schema.SetpointsSection, lim: Limits, wind: WindModel
 ) -> ReferenceSource:
-    """LOS / backstepping / zigzag guidance along the scenario's straight legs."""
+    """The set-point schedule; with ``guidance.nogo_setpoints = "close-hauled"`` a heading
+    inside the no-go zone of the mean wind is replaced by the close-hauled heading on the
+    nearer tack (:func:`~sailnmpc.guidance.feasible.close_hauled`), and reported (set-points
+    that start after the run's end are left alone)."""
+    from sailnmpc.guidance.setpoints import SetpointSchedule
+
+    entries, notices = [], []
+    before = math.radians(scen.initial.heading_deg)  # the heading sailed before each entry
+    ends = [e.t_s for e in ref.schedule[1:]] + [scen.scenario.duration_s]
+    for i, e in enumerate(ref.schedule):
+        psi = math.radians(e.heading_deg)
+        reached = i == 0 or e.t_s < scen.scenario.duration_s
+        if scen.guidance.nogo_setpoints == "close-hauled" and reached:
+            mw = mean_wind(scen, wind, e.t_s, max(ends[i], e.t_s))
+            prefer = 1 if math.sin(before - mw.from_rad) >= 0.0 else -1
+            board = _board_rad(scen, lim)
+            sailed = close_hauled(psi, mw.from_rad, lim.no_go_half_rad, board, prefer)
+            if sailed is not None:
+                notices.append(
+                    f"reference.schedule[{i}].heading_deg = {e.heading_deg:g} deg is inside the "
+                    f"no-go zone of the wind from {math.degrees(mw.from_rad) % 360.0:.0f} deg: "
+                    f"sailing close-hauled at {math.degrees(sailed) % 360.0:.1f} deg instead"
+                )
+                psi = sailed
+        before = psi
+        entries.append((e.t_s, e.u_mps, psi))
+    return SetpointSchedule(entries, notices=notices)
+
+
+def trajectory_guidance(
+    scen: schema.Scenario,
+    ref: schema.TrajectorySection,
+    boat: BoatParams,
+    lim: Limits,
+    wind: WindModel,
+) -> ReferenceSource:
+    """LOS / backstepping / zigzag guidance along the scenario's straight legs, each with a
+    speed the boat can make good (:func:`reachable_legs`)."""
     from sailnmpc.guidance.los import GuidanceParams
     from sailnmpc.guidance.tracking import TrajectoryGuidance
     from sailnmpc.guidance.trajectory import Leg, StraightLegTrajectory
@@ -30,17 +143,20 @@ def trajectory_guidance(
     g = scen.guidance
     try:
         params = sections.build(GuidanceParams, g, no_go_half_rad=lim.no_go_half_rad)
-        legs = [
-            Leg(leg.duration_s, leg.speed_mps, math.radians(leg.course_deg)) for leg in ref.legs
-        ]
-        trajectory = StraightLegTrajectory(legs, start=(ref.start_x_m, ref.start_y_m))
     except ValueError as err:
         raise ScenarioError(str(err).splitlines()[0]) from None
     polar = compute_polar(boat, lim, polar_wind_speed(scen))
+    legs, reduced = reachable_legs(scen, ref, lim, polar, wind)
+    try:
+        trajectory = StraightLegTrajectory(
+            [Leg(*leg) for leg in legs], start=(ref.start_x_m, ref.start_y_m)
+        )
+    except ValueError as err:
+        raise ScenarioError(str(err).splitlines()[0]) from None
     cap = lim.u_max_mps
     margin = g.polar_margin
 
     def speed_limit(heading_rad: float, wind) -> float:  # noqa: ANN001
         return polar.u_max(heading_rad, wind, cap=cap, margin=margin)
 
-    return TrajectoryGuidance(trajectory, params, speed_limit)
+    return TrajectoryGuidance(trajectory, params, speed_limit, reduced_targets=reduced)

@@ -35,6 +35,7 @@ from sailnmpc.scenarios.bounds import (
     WindSpeed,
     check_consistency,
 )
+from sailnmpc.scenarios.presets import apply_preset
 from sailnmpc.scenarios.sections import (
     CheckedSection,
     GeneratedSection,
@@ -59,6 +60,7 @@ class ScenarioMeta(StrictModel):
     duration_s: PositiveFloat = 200.0
     sample_time_s: Annotated[float, Field(ge=MIN_SAMPLE_TIME_S, allow_inf_nan=False)] = 0.1
     seed: Annotated[int, Field(ge=0)] = 1
+    preset: Literal["default", "paper"] = "default"  # "paper": the paper's tuning (presets.py)
 
 
 def _boat_fields(stub: type[SectionT]) -> type[SectionT]:
@@ -165,8 +167,8 @@ class SolverSection(CheckedSection):
     },
 )
 class NmpcSection(CheckedSection):
-    """NMPC problem (:class:`~sailnmpc.control.nmpc.problem.NmpcProblem`; the paper's
-    Table 4 weights by default), its solver and the offset-free speed gain."""
+    """NMPC problem (:class:`~sailnmpc.control.nmpc.problem.NmpcProblem`; default weights:
+    Table 4 plus a yaw-rate weight), its solver and the offset-free speed gain."""
 
 
 @settings_section(PidGains, kind="pid")
@@ -224,7 +226,7 @@ ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discrim
 @settings_section(
     GuidanceParams,
     exclude=("no_go_half_rad",),  # the no-go zone of [limits] (spec [A2])
-    extra={"polar_margin": (Annotated[float, Field(gt=0.0, le=1.0)], 0.9)},  # spec [A15]
+    extra={"polar_margin": (Annotated[float, Field(gt=0.0, le=1.0)], 1.0)},  # [A15]: 0.9
 )
 class GuidanceSection(GeneratedSection):
     """Guidance (paper Table 8; spec 5): the fields of
@@ -263,22 +265,17 @@ class Scenario(StrictModel):
     paper: dict[str, Any] = Field(default_factory=dict)
 
 
+#: discriminator values pydantic puts into an error's location (not part of the field path)
+_KIND_TAGS = ("constant", "paper-variable", "csv", "open-loop", "pid", "nmpc", "mpc", "setpoints")
+_KIND_TAGS += ("trajectory",)
+
+
 def _field_path(loc: tuple[Any, ...]) -> str:
     parts: list[str] = []
     for item in loc:
         if isinstance(item, int):
             parts.append(f"[{item}]")
-        elif item in (
-            "constant",
-            "paper-variable",
-            "csv",
-            "open-loop",
-            "pid",
-            "nmpc",
-            "mpc",
-            "setpoints",
-            "trajectory",
-        ) or str(item).startswith("function-"):
+        elif item in _KIND_TAGS or str(item).startswith("function-"):
             continue
         else:
             parts.append(("." if parts else "") + str(item))
@@ -305,7 +302,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     of :func:`sailnmpc.scenarios.bounds.check_consistency` (sizes, gusts, boat, limits).
     """
     try:
-        scen = Scenario.model_validate(data)
+        scen = Scenario.model_validate(apply_preset(data))  # [scenario] preset (presets.py)
     except ValidationError as err:
         raise ScenarioError(format_validation_error(source, err)) from None
     _check_finite(data, source, "")

@@ -19,6 +19,9 @@ from sailnmpc.core.state import N_CTRL_STATE
 
 #: paper Table 4 / 8 stage-state weights P of Eq. (5) (spec 4.2)
 PAPER_P = (5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0)
+#: the default P: Table 4 plus the yaw-rate weight P[3] = 200 (a deviation: with the paper's 0
+#: every tack overshoots the new heading by 40-50 deg; ``[scenario] preset = "paper"``: PAPER_P)
+DEFAULT_P = (5.0, 0.0, 0.0, 200.0, 5.0, 16.0, 0.0, 0.0)
 #: paper Table 4 / 8 input-rate weights Q
 PAPER_Q = (0.0, 1e-4)
 
@@ -50,7 +53,8 @@ class NmpcProblem:
     sample_time_s : float
         Discretisation step T (s) of the prediction model (the scenario's sample time).
     P, Q : tuple of float
-        Diagonals of the stage-state and input-rate weights of Eq. (5) (paper Table 4).
+        Diagonals of the stage-state and input-rate weights of Eq. (5) (paper Table 4; P
+        with the yaw-rate weight of :data:`DEFAULT_P`).
     R : tuple of float or None
         Diagonal of the terminal weight; None takes ``P`` (paper Table 4: R = P).
     integrator : Integrator
@@ -72,7 +76,7 @@ class NmpcProblem:
 
     horizon: int = setting(30, ge=1, le=500)
     sample_time_s: float = setting(0.1, gt=0.0)
-    P: tuple[float, ...] = setting(PAPER_P, length=N_CTRL_STATE, item_ge=0.0)
+    P: tuple[float, ...] = setting(DEFAULT_P, length=N_CTRL_STATE, item_ge=0.0)
     Q: tuple[float, ...] = setting(PAPER_Q, length=2, item_ge=0.0)
     R: tuple[float, ...] | None = setting(None, length=N_CTRL_STATE, item_ge=0.0)
     integrator: Integrator = setting(Integrator.EULER)

@@ -1,0 +1,146 @@
+"""What the boat can do in a given wind: reachable leg speeds and sailable set-point headings
+(issue 14; a deviation from the paper, whose guidance asks for whatever the reference says).
+
+A straight leg of course psi_A sailed in a mean wind (speed V, from psi_tw) can be made good
+at most at
+
+* outside the no-go zone (LOS mode): the polar speed at that course, ``V_polar(TWA) V / V0``
+  (spec [A15], linear in the wind speed);
+* inside it (the upwind zigzag, spec 5.3): the mix of the two close-hauled boards at
+  ``psi_tw +- (psi_zone / 2 + theta)`` whose time shares cancel the cross-track velocity
+  (so the mix follows the leg on average), times ``tack_efficiency``: the share of the
+  boards' speed made good that the tacks leave. Measured on the comb's upwind leg (d = 10 m,
+  paper-variable wind, target beyond reach): 0.34 / 0.51 / 0.66 m/s made good at 8 / 12 /
+  16 m/s against 0.386 / 0.574 / 0.761 m/s for the boards alone, a share of 0.87-0.89.
+
+A leg whose speed U_A is beyond that reach is given ``target_fraction`` of it instead, so that
+the along-track speed law keeps a margin and x_e stays bounded. Velocities made good use the
+earth-frame velocity of paper Eq. 2: along a direction at ``a`` from the heading,
+``u cos(a) - v cos(phi) sin(a)``. Units: m/s, rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from sailnmpc.core.angles import wrap_angle
+
+if TYPE_CHECKING:
+    from sailnmpc.model.polar import Polar
+
+
+@dataclass(frozen=True)
+class ReducedTarget:
+    """A reference speed beyond the boat's reach and what is tracked instead.
+
+    Attributes
+    ----------
+    what : str
+        The target's field, e.g. ``reference.legs[1].speed_mps``.
+    requested_mps : float
+        The reference speed asked for (m/s).
+    reachable_mps : float
+        The best speed the boat can make good along the course in the mean wind (m/s).
+    target_mps : float
+        The speed tracked instead, ``target_fraction * reachable_mps`` (m/s).
+    best_vmg_mps : float
+        The polar's best velocity made good to windward in that wind (m/s), for reference.
+    upwind : bool
+        Whether the course lies inside the no-go zone (sailed by tacking).
+    wind_speed_mps, wind_from_rad : float
+        The mean wind the reach was computed for (m/s, rad).
+    """
+
+    what: str
+    requested_mps: float
+    reachable_mps: float
+    target_mps: float
+    best_vmg_mps: float
+    upwind: bool
+    wind_speed_mps: float
+    wind_from_rad: float
+
+    def notice(self) -> str:
+        """One line for the run's warnings."""
+        how = "by tacking" if self.upwind else "on that course"
+        return (
+            f"{self.what} = {self.requested_mps:g} m/s is beyond what the boat can make good "
+            f"{how} in {self.wind_speed_mps:.3g} m/s of wind from "
+            f"{math.degrees(self.wind_from_rad) % 360.0:.0f} deg ({self.reachable_mps:.3f} m/s; "
+            f"best VMG {self.best_vmg_mps:.3f} m/s): tracking {self.target_mps:.3f} m/s instead"
+        )
+
+    def to_json_dict(self) -> dict[str, float | str | bool]:
+        """JSON-ready fields (``summary.json`` ``reduced_targets``)."""
+        return {
+            "field": self.what,
+            "requested_mps": self.requested_mps,
+            "reachable_mps": round(self.reachable_mps, 6),
+            "target_mps": round(self.target_mps, 6),
+            "best_vmg_mps": round(self.best_vmg_mps, 6),
+            "upwind": self.upwind,
+            "wind_speed_mps": self.wind_speed_mps,
+            "wind_from_deg": round(math.degrees(self.wind_from_rad), 6),
+        }
+
+
+def made_good(polar: Polar, twa_rad: float, along_rad: float, scale: float = 1.0) -> float:
+    """Steady speed made good (m/s) along the direction ``along_rad`` (relative to the wind's
+    from-direction, like ``twa_rad``) when sailing at the polar's maximum speed on the
+    true-wind angle ``twa_rad``; the polar's velocities are multiplied by ``scale``."""
+    a = twa_rad - along_rad
+    u = polar.speed_at(twa_rad) * scale
+    v = polar.sway_at(twa_rad) * scale
+    return u * math.cos(a) - v * math.cos(polar.roll_at(twa_rad)) * math.sin(a)
+
+
+def tacking_made_good(polar: Polar, course_twa_rad: float, board_rad: float, scale: float) -> float:
+    """Speed made good (m/s) along a course ``course_twa_rad`` off the wind by boards at
+    ``+-board_rad`` off the wind, their time shares chosen so that the cross-course velocities
+    cancel (no tack losses)."""
+    along, cross = [], []
+    for twa in (board_rad, -board_rad):
+        along.append(made_good(polar, twa, course_twa_rad, scale))
+        cross.append(made_good(polar, twa, course_twa_rad + math.pi / 2, scale))
+    if cross[0] * cross[1] >= 0.0:  # both boards on one side: the better board alone
+        return max(along)
+    w = cross[1] / (cross[1] - cross[0])
+    return w * along[0] + (1.0 - w) * along[1]
+
+
+def reachable_speed(
+    polar: Polar,
+    course_rad: float,
+    wind_speed_mps: float,
+    wind_from_rad: float,
+    no_go_half_rad: float,
+    board_rad: float,
+    tack_efficiency: float,
+    cap_mps: float,
+) -> tuple[float, bool]:
+    """``(speed, upwind)``: the best speed (m/s) the boat can make good along ``course_rad``
+    in a steady mean wind, and whether the course is inside the no-go zone (module
+    docstring). ``board_rad`` is the zigzag's close-hauled angle off the wind
+    (``psi_zone / 2 + theta``), ``cap_mps`` the absolute speed bound (Table 1)."""
+    scale = max(wind_speed_mps, 0.0) / polar.wind_speed_mps
+    twa = wrap_angle(course_rad - wind_from_rad)
+    if abs(twa) < no_go_half_rad:
+        speed = tack_efficiency * tacking_made_good(polar, twa, board_rad, scale)
+        return min(max(speed, 0.0), cap_mps), True
+    return min(polar.speed_at(twa) * scale, cap_mps), False
+
+
+def close_hauled(
+    heading_rad: float, wind_from_rad: float, no_go_half_rad: float, board_rad: float, prefer: int
+) -> float | None:
+    """The close-hauled heading (rad, wrapped) that replaces a heading inside the no-go zone,
+    ``psi_tw + s board_rad`` on the tack ``s`` nearer to ``heading_rad`` (``prefer``, +1 / -1,
+    when it is dead upwind), or ``None`` when ``heading_rad`` is sailable
+    (``|wrap(heading - psi_tw)| >= no_go_half_rad``, spec [A2])."""
+    rel = wrap_angle(heading_rad - wind_from_rad)
+    if abs(rel) >= no_go_half_rad:
+        return None
+    s = (1 if rel > 0.0 else -1) if abs(rel) > 1e-9 else (1 if prefer >= 0 else -1)
+    return wrap_angle(wind_from_rad + s * board_rad)
