@@ -65,12 +65,12 @@ def course_rows(entries: list[dict[str, Any]]) -> list[str]:
             ]
             made = []
             for v in speeds:
-                vals = [
+                got = [
                     course_value(e, COURSE_PANELS[0][1])
                     for e in mine
                     if e["values"].get("wind.speed_mps") == v
                 ]
-                vals = [x for x in vals if x is not None]
+                vals = [x for x in got if x is not None]
                 made.append(f"{float(np.median(vals)):.2f}" if vals else "-")
             metric = COURSE_PANELS[1][1] if kind.startswith("setpoint") else COURSE_PANELS[2][1]
             errs = [x for x in (course_value(e, metric) for e in mine) if x is not None]

@@ -265,17 +265,22 @@ class Scenario(StrictModel):
     paper: dict[str, Any] = Field(default_factory=dict)
 
 
-#: discriminator values pydantic puts into an error's location (not part of the field path)
-_KIND_TAGS = ("constant", "paper-variable", "csv", "open-loop", "pid", "nmpc", "mpc", "setpoints")
-_KIND_TAGS += ("trajectory",)
-
-
 def _field_path(loc: tuple[Any, ...]) -> str:
     parts: list[str] = []
     for item in loc:
         if isinstance(item, int):
             parts.append(f"[{item}]")
-        elif item in _KIND_TAGS or str(item).startswith("function-"):
+        elif item in (
+            "constant",
+            "paper-variable",
+            "csv",
+            "open-loop",
+            "pid",
+            "nmpc",
+            "mpc",
+            "setpoints",
+            "trajectory",
+        ) or str(item).startswith("function-"):
             continue
         else:
             parts.append(("." if parts else "") + str(item))
