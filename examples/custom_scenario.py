@@ -36,7 +36,7 @@ SCENARIO = {
 
 def main(out: Path) -> None:
     scen = parse_scenario(SCENARIO, source="custom_scenario.py")
-    result, summary = run_to_dir(scen, Path("."), out)
+    result, summary = run_to_dir(scen, Path("."), out, force=True)  # rerun: replace
     m = summary["metrics"]
     heading = math.degrees(result["psi_rad"][-1]) % 360.0
     print(f"simulated {result.t_s[-1]:.1f} s with {scen.controller.kind}: {m['termination']}")

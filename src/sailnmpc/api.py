@@ -24,7 +24,7 @@ from sailnmpc.scenarios.build import build_setup, limits, load_scenario
 from sailnmpc.sim.log import Log, Result
 from sailnmpc.sim.loop import Setup, simulate
 from sailnmpc.sim.messages import casadi_warnings_collected
-from sailnmpc.sim.outputs import atomic_output_dir
+from sailnmpc.sim.outputs import output_transaction
 
 __all__ = ["load_scenario", "simulate_scenario", "summarize", "write_run", "run_to_dir"]
 
@@ -183,12 +183,28 @@ def run_to_dir(
     progress: Callable[[int, Log], None] | None = None,
     figures: bool = True,
     solver_messages: bool = False,
+    *,
+    force: bool = False,
+    report: bool = False,
 ) -> tuple[Result, dict]:
-    """Simulate and write everything atomically into ``out_dir``."""
-    result = simulate_scenario(scen, base_dir, controller_section, progress, solver_messages)
-    summary = summarize(scen, result, controller_section)
-    with atomic_output_dir(out_dir) as tmp:
+    """Simulate and write everything into ``out_dir`` as one transaction.
+
+    ``out_dir`` is locked and checked before the simulation starts: a folder holding
+    results is refused (:class:`~sailnmpc.sim.outputs.OutputError`) unless ``force``, and
+    is then replaced whole. The files (and ``report.html`` if ``report``) are written into
+    a temporary sibling folder that is swapped in at the end, so an exception or an
+    interrupt leaves the old folder (or none) untouched; see
+    :func:`~sailnmpc.sim.outputs.output_transaction`. ``solver_messages``: see
+    :func:`simulate_scenario`.
+    """
+    with output_transaction(out_dir, force=force) as tmp:
+        result = simulate_scenario(scen, base_dir, controller_section, progress, solver_messages)
+        summary = summarize(scen, result, controller_section)
         write_run(tmp, scen, result, summary, figures)
+        if report:
+            from sailnmpc.analysis.report import write_report
+
+            write_report(tmp)
     return result, summary
 
 

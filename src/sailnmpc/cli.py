@@ -19,9 +19,16 @@ from typing import Any
 from sailnmpc.analysis.cli_extra import add_animate_parser, add_report_parser
 from sailnmpc.campaign.cli import add_sweep_parser
 from sailnmpc.scenarios.schema import ScenarioError
-from sailnmpc.sim.outputs import OutputError, check_writable
+from sailnmpc.sim.outputs import (
+    OutputError,
+    after_commit,
+    output_transaction,
+    signal_number,
+    sigterm_raises,
+)
 
 DEFAULT_SCENARIO = "paper-comb"
+FORCE_HELP = "replace an output folder that holds results (it is replaced whole)"
 
 
 def _progress(total: int, quiet: bool, label: str, dt: float = 0.1) -> tuple[Callable | None, Any]:
@@ -96,35 +103,41 @@ def _warn(lines: Sequence[str], prefix: str = "") -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from sailnmpc.analysis import tables
-    from sailnmpc.analysis.report import write_report
     from sailnmpc.api import run_to_dir
 
     scen, base = _load(args)
     out = Path(args.out or f"out/{scen.scenario.name}")
-    check_writable(out)
     progress, bar = _progress(
         _scenario_steps(scen), args.quiet, scen.scenario.name, scen.scenario.sample_time_s
     )
     try:
-        result, summary = run_to_dir(scen, base, out, progress=progress, solver_messages=args.debug)
+        result, summary = run_to_dir(
+            scen,
+            base,
+            out,
+            progress=progress,
+            solver_messages=args.debug,
+            force=args.force,
+            report=True,
+        )
     finally:
         if bar is not None:
             bar.close()
-    write_report(out)
-    _warn(summary["warnings"])
-    m = summary["metrics"]
-    print(
-        f"{scen.scenario.name}: {m['steps']} samples, {m['termination']}, "
-        f"wall {m['wall_time_s']:.1f} s, solver failures {m['solver_failures']}, "
-        f"max |roll| {m['max_abs_roll_deg']:.2f} deg, mean u {m['mean_u_mps']:.3f} m/s"
-    )
-    text = tables.run_tables(m, scen.paper)
-    if text:
-        print(text)
-    print(f"wrote {out}/")
-    if not m["completed"]:
-        print(f"sailnmpc: {scen.scenario.name}: {m['termination']}", file=sys.stderr)
-        return 1
+    with after_commit(out):
+        _warn(summary["warnings"])
+        m = summary["metrics"]
+        print(
+            f"{scen.scenario.name}: {m['steps']} samples, {m['termination']}, "
+            f"wall {m['wall_time_s']:.1f} s, solver failures {m['solver_failures']}, "
+            f"max |roll| {m['max_abs_roll_deg']:.2f} deg, mean u {m['mean_u_mps']:.3f} m/s"
+        )
+        text = tables.run_tables(m, scen.paper)
+        if text:
+            print(text)
+        print(f"wrote {out}/")
+        if not m["completed"]:
+            print(f"sailnmpc: {scen.scenario.name}: {m['termination']}", file=sys.stderr)
+            return 1
     return 0
 
 
@@ -134,49 +147,48 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from sailnmpc.analysis import plots, tables
     from sailnmpc.analysis.report import write_report
     from sailnmpc.api import simulate_scenario, summarize, write_run
-    from sailnmpc.sim.outputs import atomic_output_dir
 
     scen, base = _load(args)
     if scen.compare is None:
         raise ScenarioError(f"{args.scenario}: compare: the scenario has no [compare] table")
     out = Path(args.out or f"out/{scen.scenario.name}-compare")
-    check_writable(out)
     results, metrics, summaries = {}, {}, {}
-    for section in scen.compare.controllers:
-        progress, bar = _progress(
-            _scenario_steps(scen), args.quiet, section.kind, scen.scenario.sample_time_s
-        )
-        try:
-            res = simulate_scenario(scen, base, section, progress, solver_messages=args.debug)
-        finally:
-            if bar is not None:
-                bar.close()
-        results[section.kind] = res
-        summaries[section.kind] = summarize(scen, res, section)
-        metrics[section.kind] = summaries[section.kind]["metrics"]
-    with atomic_output_dir(out) as tmp:
+    with output_transaction(out, force=args.force) as tmp:
+        for section in scen.compare.controllers:
+            progress, bar = _progress(
+                _scenario_steps(scen), args.quiet, section.kind, scen.scenario.sample_time_s
+            )
+            try:
+                res = simulate_scenario(scen, base, section, progress, solver_messages=args.debug)
+            finally:
+                if bar is not None:
+                    bar.close()
+            results[section.kind] = res
+            summaries[section.kind] = summarize(scen, res, section)
+            metrics[section.kind] = summaries[section.kind]["metrics"]
         for name, res in results.items():
             (tmp / name).mkdir()
             write_run(tmp / name, scen, res, summaries[name])
         plots.compare_figure(results, tmp / "compare.png", title=scen.scenario.name)
         (tmp / "compare.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    write_report(out)
-    lists = [s["warnings"] for s in summaries.values()]
-    common = [w for w in lists[0] if all(w in other for other in lists)]
-    _warn(common)  # e.g. an unsailable set-point: once, not once per controller
-    for name, summary in summaries.items():
-        _warn([w for w in summary["warnings"] if w not in common], f"{name}: ")
-    if all("steady" in m for m in metrics.values()):
-        print(tables.table3(metrics, scen.paper))
-    for name, m in metrics.items():
-        print(
-            f"{name}: wall {m['wall_time_s']:.1f} s, solver failures {m['solver_failures']}, "
-            f"violations {m['constraint_violations']}"
-        )
-    print(f"wrote {out}/")
-    failed = {name: m for name, m in metrics.items() if not m["completed"]}
-    for name, m in failed.items():
-        print(f"sailnmpc: {scen.scenario.name}: {name}: {m['termination']}", file=sys.stderr)
+        write_report(tmp)
+    with after_commit(out):
+        lists = [s["warnings"] for s in summaries.values()]
+        common = [w for w in lists[0] if all(w in other for other in lists)]
+        _warn(common)  # e.g. an unsailable set-point: once, not once per controller
+        for name, summary in summaries.items():
+            _warn([w for w in summary["warnings"] if w not in common], f"{name}: ")
+        if all("steady" in m for m in metrics.values()):
+            print(tables.table3(metrics, scen.paper))
+        for name, m in metrics.items():
+            print(
+                f"{name}: wall {m['wall_time_s']:.1f} s, solver failures {m['solver_failures']}, "
+                f"violations {m['constraint_violations']}"
+            )
+        print(f"wrote {out}/")
+        failed = {name: m for name, m in metrics.items() if not m["completed"]}
+        for name, m in failed.items():
+            print(f"sailnmpc: {scen.scenario.name}: {name}: {m['termination']}", file=sys.stderr)
     return 1 if failed else 0
 
 
@@ -192,17 +204,18 @@ def cmd_polar(args: argparse.Namespace) -> int:
             f"(got {args.wind_speed})"
         )
     out = Path(args.out)
-    check_writable(out)
     from sailnmpc.sim.messages import casadi_warnings_collected
-    from sailnmpc.sim.outputs import atomic_output_dir
 
-    with casadi_warnings_collected(not args.debug) as casadi_warnings:
-        polar = compute_polar(seagull(), Limits(), args.wind_speed)
-    _warn([casadi_warnings.summary()] if casadi_warnings.count else [])
-    with atomic_output_dir(out) as tmp:
+    with output_transaction(out, force=args.force) as tmp:
+        with casadi_warnings_collected(not args.debug) as casadi_warnings:
+            polar = compute_polar(seagull(), Limits(), args.wind_speed)
         write_polar(polar, tmp)
-    print(print_polar_table(polar))
-    print(f"wrote {out}/polar.json, {out}/polar.png")
+    with after_commit(out):
+        _warn([casadi_warnings.summary()] if casadi_warnings.count else [])
+        write_polar(polar, tmp)
+    with after_commit(out):
+        print(print_polar_table(polar))
+        print(f"wrote {out}/polar.json, {out}/polar.png")
     return 0
 
 
@@ -245,10 +258,12 @@ def build_parser() -> argparse.ArgumentParser:
             help="override a scenario field, e.g. wind.speed_mps=10 (repeatable; as for sweep)",
         )
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
+        sp.add_argument("--force", action="store_true", help=FORCE_HELP)
         sp.set_defaults(fn=fn)
     sp = sub.add_parser("polar", help="speed polar and no-go zone")
     sp.add_argument("--wind-speed", type=float, default=12.0, help="true wind speed (m/s)")
     sp.add_argument("--out", default="out/polar", help="output folder")
+    sp.add_argument("--force", action="store_true", help=FORCE_HELP)
     sp.set_defaults(fn=cmd_polar)
     add_report_parser(sub)
     add_animate_parser(sub)
@@ -288,7 +303,8 @@ def _main(argv: Sequence[str] | None) -> int:
         print("sailnmpc: error: --out: expected a path (got an empty string)", file=sys.stderr)
         return 2
     try:
-        return int(args.fn(args))
+        with sigterm_raises():
+            return int(args.fn(args))
     except BrokenPipeError:
         raise
     except (ScenarioError, OutputError) as err:
@@ -296,9 +312,10 @@ def _main(argv: Sequence[str] | None) -> int:
             traceback.print_exc()
         print(f"sailnmpc: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("sailnmpc: interrupted; no output written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM (sigterm_raises)
+        message = getattr(err, "message", "interrupted; no output written")
+        print(f"sailnmpc: {message}", file=sys.stderr)
+        return 128 + signal_number(err)
     except Exception as err:  # noqa: BLE001
         if args.debug:
             traceback.print_exc()

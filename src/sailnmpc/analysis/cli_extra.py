@@ -8,6 +8,7 @@ option) or :class:`~sailnmpc.sim.outputs.OutputError` (cannot write), which the 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
 from pathlib import Path
 from typing import Any
@@ -26,8 +27,12 @@ def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the self-contained HTML report of ``args.dir``."""
     from sailnmpc.analysis.report import write_report
+    from sailnmpc.sim.outputs import folder_lock
 
-    path = write_report(Path(args.dir))
+    folder = Path(args.dir)
+    lock = folder_lock(folder) if folder.is_dir() else contextlib.nullcontext()
+    with lock:  # a report.html update is tmp+rename; the lock keeps a run from swapping
+        path = write_report(folder)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return 0
 
@@ -54,18 +59,23 @@ def add_animate_parser(subparsers: Any) -> argparse.ArgumentParser:
 def cmd_animate(args: argparse.Namespace) -> int:
     """Write the animation of ``args.dir``."""
     from sailnmpc.analysis.animate import AnimateError, animate
+    from sailnmpc.sim.outputs import folder_lock
 
     if not args.window > 0:
         raise AnimateError(f"--window: expected a value > 0 (got {args.window})")
     start = time.perf_counter()
-    paths = animate(
-        Path(args.dir),
-        Path(args.out) if args.out else None,
-        fps=args.fps,
-        speedup=args.speedup,
-        max_frames=args.max_frames,
-        window_m=args.window,
-    )
+    folder = Path(args.dir)
+    into_run = args.out is None or Path(args.out).resolve().parent == folder.resolve()
+    lock = folder_lock(folder) if into_run and folder.is_dir() else contextlib.nullcontext()
+    with lock:  # the files are written by tmp+rename; the lock keeps a run from swapping
+        paths = animate(
+            folder,
+            Path(args.out) if args.out else None,
+            fps=args.fps,
+            speedup=args.speedup,
+            max_frames=args.max_frames,
+            window_m=args.window,
+        )
     took = time.perf_counter() - start
     for p in paths:
         print(f"wrote {p} ({p.stat().st_size / 1e6:.2f} MB)")

@@ -23,7 +23,7 @@ import numpy as np
 
 from sailnmpc.campaign.edit import numeric
 from sailnmpc.campaign.spec import CampaignSpec, RunSpec
-from sailnmpc.sim.outputs import atomic_output_dir
+from sailnmpc.sim.outputs import output_transaction
 
 
 def classify(metrics: dict[str, Any]) -> tuple[str, str]:
@@ -37,13 +37,15 @@ def classify(metrics: dict[str, Any]) -> tuple[str, str]:
 
 
 def is_done(out: Path, run: RunSpec) -> bool:
-    """A run is done iff ``DIR/runs/<run-id>/summary.json`` exists."""
-    return (Path(out) / "runs" / run.run_id / "summary.json").is_file()
+    """A run is done iff ``DIR/runs/<run-id>/summary.json`` holds a readable JSON object
+    with ``metrics`` (an empty, truncated or invalid file counts as not done)."""
+    summary = _read_json(Path(out) / "runs" / run.run_id / "summary.json")
+    return isinstance(summary, dict) and isinstance(summary.get("metrics"), dict)
 
 
 def record(out: Path, run: RunSpec, outcome: dict[str, Any]) -> None:
-    """Write one run's files (and ``failed.json`` unless ok) atomically."""
-    with atomic_output_dir(Path(out) / "runs" / run.run_id) as tmp:
+    """Replace one run's folder whole: its files, and ``failed.json`` unless ok."""
+    with output_transaction(Path(out) / "runs" / run.run_id, force=True, lock=False) as tmp:
         for name, blob in outcome["files"].items():
             (tmp / name).write_bytes(blob)
         if outcome["status"] != "ok":
@@ -72,7 +74,7 @@ def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _read_json(path: Path) -> dict[str, Any] | None:
+def _read_json(path: Path) -> Any:
     try:
         return json.loads(path.read_text())
     except (OSError, ValueError):
@@ -85,12 +87,12 @@ def run_entry(out: Path, run: RunSpec) -> dict[str, Any]:
     summary = _read_json(folder / "summary.json")
     failed = _read_json(folder / "failed.json")
     entry: dict[str, Any] = {"run_id": run.run_id, "values": run.values, "seed": run.seed}
-    if summary is not None:
+    if isinstance(summary, dict) and isinstance(summary.get("metrics"), dict):
         info = summary.get("campaign", {})
         entry["status"] = info.get("status", "ok")
         entry["message"] = info.get("message", "")
         entry["metrics"] = flatten(summary.get("metrics", {}))
-    elif failed is not None:
+    elif isinstance(failed, dict):
         entry.update(status=failed.get("status", "error"), message=failed.get("message", ""))
         entry["metrics"] = {}
     else:

@@ -24,7 +24,9 @@ VALUES is a:b:step (end-exclusive, floats allowed) or a comma list. --vary sets 
 scenario field for plant and controller; --mismatch multiplies the plant's boat parameter
 only (the controller keeps the nominal boat); --rotate turns wind, legs, set-points and
 initial heading together. Runs go to OUT/runs/<run-id>/ as they finish; --resume skips
-runs with a summary.json. Failed runs (exception, divergence, capsize) get failed.json.
+runs with a readable summary.json. Failed runs (exception, divergence, capsize, a worker
+that died twice) get failed.json; the exit code is then 1. An --out folder holding other
+results is refused unless --force (it is then replaced whole when the sweep finishes).
 """
 
 
@@ -74,6 +76,9 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
     sp.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     sp.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local'")
     sp.add_argument("--resume", action="store_true", help="skip runs already done in --out")
+    sp.add_argument(
+        "--force", action="store_true", help="replace an --out folder that holds results"
+    )
     sp.add_argument("--figures", action="store_true", help="write each run's figures too")
     sp.add_argument(
         "--capsize-deg", type=float, help="same as --set plant.capsize_deg=DEG (default 60)"
@@ -117,12 +122,15 @@ def spec_from_args(args: argparse.Namespace) -> Any:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """Run a campaign; prints the report. Exit 0 when every run was attempted (failed runs
-    are results, counted in the report), 130 on Ctrl-C (finished runs are kept)."""
+    """Run a campaign; prints the report. Exit 0 when every run is ok, 1 when any run
+    failed (exception, divergence, capsize, dead worker; counted in the report), 128 +
+    signal on Ctrl-C or SIGTERM (finished runs are kept, or with --force the old folder)."""
     from sailnmpc.campaign.runner import run_campaign
+    from sailnmpc.sim.outputs import holds_results, signal_number
 
     spec = spec_from_args(args)
     out = Path(args.out or f"out/{spec.name}-sweep")
+    replacing = args.force and holds_results(out)
     done = [0]
 
     def count(run: Any, outcome: Any) -> None:
@@ -135,17 +143,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             workers=args.workers,
             dask=args.dask,
             resume=args.resume,
+            force=args.force,
             quiet=args.quiet,
             on_record=count,
         )
-    except KeyboardInterrupt:
-        print(
-            f"sailnmpc: interrupted; {done[0]} runs finished in this call are kept in "
-            f"{out}/runs/; continue with --resume",
-            file=sys.stderr,
-        )
-        return 130
+    except KeyboardInterrupt as err:
+        if replacing:  # the transaction's own word (unchanged, or written just now)
+            message = getattr(err, "message", f"interrupted; {out} unchanged")
+        else:
+            message = (
+                f"interrupted; {done[0]} runs finished in this call are kept in "
+                f"{out}/runs/; continue with --resume"
+            )
+        print(f"sailnmpc: {message}", file=sys.stderr)
+        return 128 + signal_number(err)
     print(agg["report"])
     print(f"ran {len(agg['ran'])}, skipped {len(agg['skipped'])} (done before)")
     print(f"wrote {out}/campaign.json, {out}/campaign.csv")
-    return 0
+    return 1 if agg["totals"]["failed"] else 0

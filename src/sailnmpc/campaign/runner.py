@@ -13,25 +13,21 @@ from __future__ import annotations
 
 import contextlib
 import json
-import multiprocessing
 import os
 import shutil
-import signal
 import sys
 import tempfile
 import time
-import uuid
 from collections.abc import Callable, Generator
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
 from sailnmpc.campaign.aggregate import classify, is_done, record
+from sailnmpc.campaign.pool import dask_outcomes, open_dask, pool_outcomes
 from sailnmpc.campaign.runs import boat_of, expand
 from sailnmpc.campaign.spec import CampaignError, CampaignSpec, RunSpec
 from sailnmpc.scenarios import schema
-from sailnmpc.sim.outputs import check_writable
+from sailnmpc.sim.outputs import check_writable, folder_lock, holds_results, output_transaction
 
 #: ``(run, outcome)`` pairs as runs finish (a generator: closing it stops the workers)
 Outcomes = Generator[tuple[RunSpec, dict], None, None]
@@ -94,86 +90,15 @@ def execute_run(run: RunSpec) -> dict[str, Any]:
 # --------------------------------------------------------------------- executors
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-
-
 def _no_outcomes() -> Outcomes:
     """The outcomes of an empty plan (every run done already)."""
     yield from ()
 
 
 def local_outcomes(runs: list[RunSpec], workers: int | None) -> Outcomes:
-    """Run on a local process pool; yields ``(run, outcome)`` as runs finish."""
-    ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
-    futures = {pool.submit(execute_run, run): run for run in runs}
-    clean = False
-    try:
-        for fut in as_completed(futures):
-            run = futures[fut]
-            try:
-                yield run, fut.result()
-            except BrokenProcessPool as err:
-                yield run, _error(run, f"worker process died ({err}); rerun with --resume")
-            except Exception as err:  # noqa: BLE001
-                yield run, _error(run, f"{type(err).__name__}: {err}".splitlines()[0])
-        clean = True
-    finally:
-        if clean:
-            pool.shutdown(wait=True)
-        else:  # interrupted: stop the workers now, keep what was written
-            procs = list((getattr(pool, "_processes", None) or {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            for proc in procs:
-                proc.terminate()
-
-
-def open_dask(address: str, workers: int | None) -> tuple[Any, Any]:
-    """``(client, cluster)`` for a Dask scheduler at ``address`` (``local``: a new
-    LocalCluster of ``workers`` processes, else ``cluster`` is ``None``)."""
-    try:
-        import distributed
-    except ImportError:
-        raise CampaignError(
-            "--dask: needs the optional package 'distributed' (pip install 'sailnmpc[dask]')"
-        ) from None
-    cluster = None
-    try:
-        if address == "local":
-            cluster = distributed.LocalCluster(
-                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True
-            )
-            return distributed.Client(cluster), cluster
-        return distributed.Client(address, timeout="20s"), None
-    except (OSError, TimeoutError, ValueError) as err:
-        if cluster is not None:
-            cluster.close()
-        raise CampaignError(f"--dask {address}: cannot connect: {err}".splitlines()[0]) from None
-
-
-def dask_outcomes(runs: list[RunSpec], client: Any, cluster: Any = None) -> Outcomes:
-    """Run on a Dask ``client``; yields ``(run, outcome)`` as runs finish, then closes the
-    client (and ``cluster`` if given)."""
-    import distributed
-
-    token = uuid.uuid4().hex[:8]
-    keys = [f"sailnmpc-{token}-{run.run_id}" for run in runs]
-    by_key = dict(zip(keys, runs, strict=True))
-    futures = []
-    try:
-        futures = client.map(execute_run, runs, key=keys, pure=False)
-        for fut in distributed.as_completed(futures):
-            run = by_key[fut.key]
-            try:
-                yield run, fut.result()
-            except Exception as err:  # noqa: BLE001 - e.g. KilledWorker
-                yield run, _error(run, f"{type(err).__name__}: {err}".splitlines()[0])
-    finally:
-        client.cancel(futures)
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    """Run on local worker processes (:mod:`sailnmpc.campaign.pool`); yields ``(run,
+    outcome)`` as runs finish. A run whose worker dies twice becomes an ``error``."""
+    return pool_outcomes(runs, execute_run, workers or os.cpu_count() or 1, _error)
 
 
 # --------------------------------------------------------------------- campaign
@@ -227,6 +152,7 @@ def run_campaign(
     workers: int | None = None,
     dask: str | None = None,
     resume: bool = False,
+    force: bool = False,
     quiet: bool = True,
     on_record: Callable[[RunSpec, dict], None] | None = None,
 ) -> dict[str, Any]:
@@ -243,10 +169,14 @@ def run_campaign(
         LocalCluster's worker count.
     dask : str, optional
         Dask scheduler address (``tcp://host:8786``) or ``"local"``; default: a local
-        :class:`~concurrent.futures.ProcessPoolExecutor` (``spawn``: a script calling this
+        worker pool (:mod:`sailnmpc.campaign.pool`; ``spawn``: a script calling this
         needs the usual ``if __name__ == "__main__":`` guard).
     resume : bool
         Continue the campaign already in ``out`` (same runs), skipping runs that are done.
+    force : bool
+        Replace whatever ``out`` holds: the campaign runs in a temporary sibling folder
+        swapped in at the end (an interrupt leaves the old folder unchanged). Without it a
+        non-empty ``out`` that is not this campaign under ``resume`` is refused.
     quiet : bool
         No progress bar (it is also off when stderr is not a terminal).
     on_record : callable, optional
@@ -263,23 +193,51 @@ def run_campaign(
     ScenarioError
         A bad variation, or ``out`` holding another campaign (one-line message); nothing is
         written then.
+    OutputError
+        ``out`` is being written by another process (the campaign holds its lock).
     KeyboardInterrupt
-        On Ctrl-C, after stopping the workers; finished runs stay in ``out/runs``.
+        On Ctrl-C, after stopping the workers; finished runs stay in ``out/runs`` (with
+        ``force``: ``out`` is left as it was).
     """
-    from sailnmpc.campaign import aggregate
-
     out = Path(out)
     runs = expand(spec)
     if workers is not None and workers < 1:
         raise CampaignError(f"--workers: expected K >= 1 (got {workers})")
+    if force and resume:
+        raise CampaignError("--force, --resume: give one of them (replace, or continue)")
     check_writable(out)
-    _check_folder(out, runs, resume)
+    args = (spec, runs, workers, dask, quiet, on_record)
+    if force and holds_results(out):
+        with output_transaction(out, force=True) as tmp:
+            return _run_in(tmp, *args)
+    with folder_lock(out):
+        if holds_results(out) and not (out / "plan.json").exists():
+            raise CampaignError(f"{out}: holds other results; use --force to replace them")
+        _check_folder(out, runs, resume)
+        return _run_in(out, *args)
+
+
+def _run_in(
+    out: Path,
+    spec: CampaignSpec,
+    runs: list[RunSpec],
+    workers: int | None,
+    dask: str | None,
+    quiet: bool,
+    on_record: Callable[[RunSpec, dict], None] | None,
+) -> dict[str, Any]:
+    """Run the missing runs of ``runs`` into ``out`` and aggregate (the caller holds the
+    folder's lock)."""
+    from sailnmpc.campaign import aggregate
+
     todo = [r for r in runs if not is_done(out, r)]
     workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
     conn = open_dask(dask, workers) if dask and todo else None  # connect before writing
     try:
         for run in todo:  # a run that raised before: start it afresh
             shutil.rmtree(out / "runs" / run.run_id, ignore_errors=True)
+        for stale in (out / "runs").glob(".*.tmp-*"):  # left by a killed sweep
+            shutil.rmtree(stale, ignore_errors=True)
         _write_plan(out, runs)
     except BaseException:
         if conn is not None:
@@ -289,7 +247,7 @@ def run_campaign(
         raise
     source: Outcomes
     if conn is not None:
-        source = dask_outcomes(todo, *conn)
+        source = dask_outcomes(todo, execute_run, _error, *conn)
     else:
         source = local_outcomes(todo, workers) if todo else _no_outcomes()
     start = time.perf_counter()
