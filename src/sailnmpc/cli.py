@@ -203,17 +203,15 @@ def cmd_polar(args: argparse.Namespace) -> int:
             f"--wind-speed: expected 0 < value <= {MAX_WIND_SPEED_MPS:g} m/s "
             f"(got {args.wind_speed})"
         )
-    out = Path(args.out)
     from sailnmpc.sim.messages import casadi_warnings_collected
 
+    out = Path(args.out)
     with output_transaction(out, force=args.force) as tmp:
         with casadi_warnings_collected(not args.debug) as casadi_warnings:
             polar = compute_polar(seagull(), Limits(), args.wind_speed)
         write_polar(polar, tmp)
     with after_commit(out):
         _warn([casadi_warnings.summary()] if casadi_warnings.count else [])
-        write_polar(polar, tmp)
-    with after_commit(out):
         print(print_polar_table(polar))
         print(f"wrote {out}/polar.json, {out}/polar.png")
     return 0

@@ -314,6 +314,7 @@ def atomic_write(path: Path, writer: Callable[[IO[Any]], Any], binary: bool) -> 
     try:
         with os.fdopen(fd, "wb" if binary else "w") as fh:
             writer(fh)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; results are for reading
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
