@@ -37,8 +37,7 @@ def classify(metrics: dict[str, Any]) -> tuple[str, str]:
 
 
 def is_done(out: Path, run: RunSpec) -> bool:
-    """A run is done iff ``DIR/runs/<run-id>/summary.json`` holds a readable JSON object
-    with ``metrics`` (an empty, truncated or invalid file counts as not done)."""
+    """Done iff ``DIR/runs/<run-id>/summary.json`` is readable JSON with ``metrics``."""
     summary = _read_json(Path(out) / "runs" / run.run_id / "summary.json")
     return isinstance(summary, dict) and isinstance(summary.get("metrics"), dict)
 
@@ -89,8 +88,7 @@ def run_entry(out: Path, run: RunSpec) -> dict[str, Any]:
     entry: dict[str, Any] = {"run_id": run.run_id, "values": run.values, "seed": run.seed}
     if isinstance(summary, dict) and isinstance(summary.get("metrics"), dict):
         info = summary.get("campaign", {})
-        entry["status"] = info.get("status", "ok")
-        entry["message"] = info.get("message", "")
+        entry.update(status=info.get("status", "ok"), message=info.get("message", ""))
         entry["metrics"] = flatten(summary.get("metrics", {}))
     elif isinstance(failed, dict):
         entry.update(status=failed.get("status", "error"), message=failed.get("message", ""))
