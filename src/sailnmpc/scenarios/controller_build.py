@@ -20,9 +20,12 @@ def nmpc_controller(
     from sailnmpc.control.nmpc.controller import NmpcController
     from sailnmpc.control.nmpc.options import SolverOptions
     from sailnmpc.control.nmpc.problem import NmpcProblem
+    from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 
     problem = sections.build(NmpcProblem, section, sample_time_s=dt)
-    nmpc = NmpcController(boat, lim, problem, sections.build(SolverOptions, section.solver))
+    options = sections.build(SolverOptions, section.solver)
+    side = sections.build(SailSideSettings, section.sail_side)
+    nmpc = NmpcController(boat, lim, problem, options, sail_side=side)
     if section.speed_integral_per_s > 0.0:
         from sailnmpc.control.offset import OffsetFreeSpeed, SpeedIntegral
 

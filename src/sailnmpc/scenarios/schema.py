@@ -25,6 +25,7 @@ from pydantic import (
 
 from sailnmpc.control.nmpc.options import SolverOptions, short_name_fields
 from sailnmpc.control.nmpc.problem import NmpcProblem
+from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.control.offset import SpeedIntegral
 from sailnmpc.control.settings import MpcSettings, PidGains
 from sailnmpc.guidance.los import GuidanceParams
@@ -156,19 +157,28 @@ class SolverSection(CheckedSection):
         return short_name_fields(data) if isinstance(data, str) else data
 
 
+@settings_section(SailSideSettings)
+class SailSideSection(CheckedSection):
+    """``[controller.sail_side]``: the sail-side supervisor
+    (:class:`~sailnmpc.control.nmpc.sailside_settings.SailSideSettings`; a deviation, issue
+    14; ``enabled = false`` is the paper's controller)."""
+
+
 @settings_section(
     NmpcProblem,
     kind="nmpc",
     exclude=("sample_time_s",),
     extra={
         "solver": (SolverSection, Field(default_factory=SolverSection)),
+        "sail_side": (SailSideSection, Field(default_factory=SailSideSection)),
         # the offset-free speed gain (a deviation; 0 = the paper's loop)
         "speed_integral_per_s": setting_key(SpeedIntegral, "gain_per_s"),
     },
 )
 class NmpcSection(CheckedSection):
     """NMPC problem (:class:`~sailnmpc.control.nmpc.problem.NmpcProblem`; default weights:
-    Table 4 plus a yaw-rate weight), its solver and the offset-free speed gain."""
+    Table 4 plus a yaw-rate weight), its solver, the sail-side supervisor and the offset-free
+    speed gain."""
 
 
 @settings_section(PidGains, kind="pid")

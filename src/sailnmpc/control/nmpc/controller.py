@@ -32,6 +32,8 @@ import numpy as np
 from sailnmpc.control.nmpc.options import Backend, SolverOptions
 from sailnmpc.control.nmpc.problem import NmpcProblem, NogoResume
 from sailnmpc.control.nmpc.rti import RtiSolver
+from sailnmpc.control.nmpc.sailside import IDLE, SailSide
+from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.control.nmpc.solvers import IpoptSolver, NmpcSolver, SolveResult
 from sailnmpc.control.nmpc.transcription import Transcription
 from sailnmpc.core.angles import heading_reference, in_no_go, wrap_angle
@@ -87,6 +89,9 @@ class NmpcController:
         The back-end and its options (default: ``SolverOptions()``).
     solver : NmpcSolver or None
         An already built back-end for the same transcription (overrides ``options``).
+    sail_side : SailSideSettings or None
+        The sail-side supervisor (:mod:`~sailnmpc.control.nmpc.sailside`, not in the paper;
+        default: on); ``SailSideSettings(enabled=False)`` is the paper's controller.
 
     Attributes
     ----------
@@ -105,6 +110,7 @@ class NmpcController:
         problem: NmpcProblem | None = None,
         options: SolverOptions | None = None,
         solver: NmpcSolver | None = None,
+        sail_side: SailSideSettings | None = None,
     ) -> None:
         self.problem = NmpcProblem() if problem is None else problem
         self.options = SolverOptions() if options is None else options
@@ -114,6 +120,9 @@ class NmpcController:
         outside = self.problem.nogo_resume is NogoResume.OUTSIDE
         self._nogo_half = self.transcription.no_go_half_rad if outside else 0.0
         self.solver = make_solver(self.transcription, self.options) if solver is None else solver
+        dt = self.problem.sample_time_s
+        self.sail_side = SailSide(boat, limits.sail_max_rad, dt, sail_side)
+        self.sail_plan = IDLE
         self._rate_max = self.transcription.rate_max
         self._rate_min = -self._rate_max
         self._plan: np.ndarray | None = None
@@ -131,23 +140,39 @@ class NmpcController:
         self.last_plan = None
         self.last_result = None
         self.last_nogo_on = math.nan
+        self.sail_side.reset()
+        self.sail_plan = IDLE
 
     def parameters(self, state: np.ndarray, ref: Reference, wind: WindSample) -> np.ndarray:
         """The NLP parameter vector ``p`` for one sample (spec [A11], [A13], 4.1)."""
         state = np.asarray(state, dtype=float).ravel()
         x0 = state[list(CONTROL_STATE)]
         psi = float(state[S.PSI])
-        psi_ref = heading_reference(psi, ref.psi_rad)
+        plan = self.sail_plan  # the sail-side supervisor's run-off heading, if any
+        psi_d = ref.psi_rad if math.isnan(plan.heading_rad) else plan.heading_rad
+        psi_ref = heading_reference(psi, psi_d)
         half = self._nogo_half
         nogo_on = nogo_active(psi, psi_ref, wind.from_rad, half)
         self.last_nogo_on = nogo_on
         return self.transcription.parameters(
-            x0, ref.u_mps, psi_ref, wind.speed_mps, wind.from_rad, nogo_on
+            x0,
+            ref.u_mps,
+            psi_ref,
+            wind.speed_mps,
+            wind.from_rad,
+            nogo_on,
+            plan.weight,
+            plan.target_rad,
         )
 
     def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
         """Solve the NMPC for the sample starting at ``t`` (s); returns rates (rad/s)."""
         tr = self.transcription
+        if self.last_plan is None:
+            planned = (float(state[S.DS]), float(state[S.U]))
+        else:  # terminal sail angle and surge speed of the last plan
+            planned = (float(self.last_plan[0][-1, 6]), float(self.last_plan[0][-1, 0]))
+        self.sail_plan = self.sail_side(state, ref, wind.speed_mps, wind.from_rad, *planned)
         p = self.parameters(state, ref, wind)
         if self._plan is None:
             guess = tr.initial_guess(p)
