@@ -18,6 +18,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from sailnmpc.core.textfile import read_text
 from sailnmpc.core.types import WindSample
 
 
@@ -118,12 +119,7 @@ class CsvWind:
     def _read(path: Path, max_speed_mps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if not path.is_file():
             raise ValueError(f"wind.file: {path}: no such file")
-        try:
-            text = path.read_bytes().decode("utf-8-sig")
-        except OSError as err:
-            raise ValueError(f"wind.file: {path}: cannot read: {err.strerror or err}") from None
-        except UnicodeDecodeError as err:
-            raise ValueError(f"wind.file: {path}: not UTF-8 text (byte {err.start})") from None
+        text = read_text(path, f"wind.file: {path}")
         reader = csv.reader(io.StringIO(text, newline=""))
         try:
             return CsvWind._parse(reader, path, max_speed_mps)

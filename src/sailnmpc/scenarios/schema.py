@@ -28,6 +28,7 @@ from sailnmpc.control.nmpc.problem import NmpcProblem
 from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.control.offset import SpeedIntegral
 from sailnmpc.control.settings import MpcSettings, PidGains
+from sailnmpc.core.textfile import read_text
 from sailnmpc.guidance.los import GuidanceParams
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig
 from sailnmpc.scenarios.bounds import (
@@ -348,11 +349,9 @@ def read_toml(path: Path) -> dict[str, Any]:
     """Decode a UTF-8 TOML file; raises :class:`ScenarioError` (``FILE: what went wrong``)."""
     path = Path(path)
     try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except OSError as err:
-        raise ScenarioError(f"{path}: cannot read: {err.strerror or err}") from None
-    except UnicodeDecodeError as err:
-        raise ScenarioError(f"{path}: not UTF-8 text (byte {err.start})") from None
+        text = read_text(path, str(path))
+    except ValueError as err:
+        raise ScenarioError(str(err)) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
