@@ -107,6 +107,20 @@ def test_unknown_scenario_name(capsys, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_folder_does_not_hide_a_shipped_scenario(tmp_path, monkeypatch):
+    """A results folder named like a shipped scenario (``any-course/`` after a sweep) in the
+    current directory: the name still means the shipped file; a real file wins over both."""
+    from sailnmpc.scenarios.build import resolve_scenario, shipped_scenarios
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper-comb").mkdir()
+    assert resolve_scenario("paper-comb") == shipped_scenarios()["paper-comb"]
+    (tmp_path / "own").write_text(OPEN_LOOP)
+    assert resolve_scenario("own") == Path("own")
+    with pytest.raises(ValueError, match="no such scenario file"):
+        resolve_scenario("paper-comb.toml")
+
+
 def test_unwritable_output_dir(scenario_file, tmp_path, capsys):
     blocker = tmp_path / "file.txt"
     blocker.write_text("x")

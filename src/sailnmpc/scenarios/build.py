@@ -175,17 +175,21 @@ def shipped_scenarios() -> dict[str, Path]:
 
 
 def resolve_scenario(name_or_path: str) -> Path:
-    """A scenario file path from a path or a shipped scenario's name."""
+    """A scenario file path from a path or a shipped scenario's name.
+
+    An existing file wins; otherwise a shipped name, so that a folder of the same name in
+    the current directory (``out``-style results, say) does not hide a shipped scenario.
+    """
     path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise schema.ScenarioError(f"{name_or_path}: no such scenario file")
+    if path.is_file():
         return path
     shipped = shipped_scenarios()
-    if name_or_path not in shipped:
-        names = ", ".join(sorted(shipped)) or "(none)"
-        raise schema.ScenarioError(f"{name_or_path}: unknown scenario name; shipped: {names}")
-    return shipped[name_or_path]
+    if path.suffix != ".toml" and name_or_path in shipped:
+        return shipped[name_or_path]
+    if path.suffix == ".toml" or path.exists():
+        raise schema.ScenarioError(f"{name_or_path}: no such scenario file")
+    names = ", ".join(sorted(shipped)) or "(none)"
+    raise schema.ScenarioError(f"{name_or_path}: unknown scenario name; shipped: {names}")
 
 
 def load_scenario(name_or_path: str | Path) -> tuple[schema.Scenario, Path]:
