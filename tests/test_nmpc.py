@@ -103,6 +103,26 @@ def test_gauss_newton_residual_reproduces_objective():
         assert j == pytest.approx(float(f_res(w, p)) + tr.slack_gradient @ w, rel=1e-12)
 
 
+def test_sail_pull_is_the_stated_cost_and_smooth_in_the_parameters():
+    """The sail pull adds w / N sum_k (delta_s_k - target)^2 to the residual cost, and the
+    residual's derivative in p is finite at w = 0 (a sqrt(w) in the NLP made IPOPT's
+    parametric multipliers NaN on every solve)."""
+    import casadi as ca
+
+    tr = Transcription(seagull(), Limits(), NmpcProblem(horizon=4))
+    f_res = ca.Function("r", [tr.w, tr.p], [ca.sumsqr(tr.residual)])
+    jac_p = ca.Function("j", [tr.w, tr.p], [ca.jacobian(tr.residual, tr.p)])
+    rng = np.random.default_rng(2)
+    w = rng.normal(size=tr.n_w)
+    x0 = rng.normal(size=8)
+    off = tr.parameters(x0, 1.0, 2.0, 12.0, 0.3, 1.0)
+    on = tr.parameters(x0, 1.0, 2.0, 12.0, 0.3, 1.0, 1000.0, -0.7)
+    xs = tr.unpack(w)[0]
+    pull = 1000.0 / 4 * float(np.sum((xs[1:, 6] - (-0.7)) ** 2))
+    assert float(f_res(w, on)) - float(f_res(w, off)) == pytest.approx(pull, rel=1e-12)
+    assert np.isfinite(np.array(jac_p(w, off))).all()
+
+
 def test_trimmed_equilibrium_with_matching_reference_is_optimal_at_zero_cost():
     x_eq = _trim(math.radians(90.0), math.radians(-40.0))  # beam reach, wind from port
     assert 0.3 < x_eq[0] < 3.0 and abs(x_eq[4]) < math.radians(25)

@@ -105,9 +105,11 @@ class Param(IntEnum):
     WIND_SPEED = N_CTRL_STATE + 2  #: true wind speed (m/s), frozen over the horizon (4.1)
     WIND_FROM = N_CTRL_STATE + 3  #: direction the true wind blows from (rad)
     NOGO_ON = N_CTRL_STATE + 4  #: 1 when the no-go constraint applies, 0 in a tack ([A13])
-    #: weight w of the sail pull w / N sum_k (delta_s_k - sail_pull_to)^2 (not in the paper:
-    #: :mod:`~sailnmpc.control.nmpc.sailside`; 0 gives Eq. 5)
-    SAIL_PULL_WEIGHT = N_CTRL_STATE + 5
+    #: sqrt(w), w the weight of the sail pull w / N sum_k (delta_s_k - sail_pull_to)^2 (not in
+    #: the paper: :mod:`~sailnmpc.control.nmpc.sailside`; 0 gives Eq. 5). The root, so that
+    #: the residual is linear in it: a sqrt(w) inside the NLP has an infinite derivative at
+    #: w = 0, and IPOPT's parametric multipliers came out NaN on every solve.
+    SAIL_PULL_ROOT_WEIGHT = N_CTRL_STATE + 5
     SAIL_PULL_TO = N_CTRL_STATE + 6  #: the sail angle it pulls to (rad)
 
 
@@ -130,7 +132,7 @@ class NlpParameters:
     ----------
     x0 : numpy.ndarray
         Measured 8-state (see :data:`X0`).
-    u_d, psi_ref, wind_speed, wind_from, nogo_on, sail_pull_weight, sail_pull_to : float
+    u_d, psi_ref, wind_speed, wind_from, nogo_on, sail_pull_root_weight, sail_pull_to : float
         See :class:`Param` (no sail pull by default).
     """
 
@@ -140,7 +142,7 @@ class NlpParameters:
     wind_speed: float
     wind_from: float
     nogo_on: float
-    sail_pull_weight: float = 0.0
+    sail_pull_root_weight: float = 0.0
     sail_pull_to: float = 0.0
 
     def pack(self) -> np.ndarray:
@@ -153,7 +155,8 @@ class NlpParameters:
         p[Param.U_D], p[Param.PSI_REF] = self.u_d, self.psi_ref
         p[Param.WIND_SPEED], p[Param.WIND_FROM] = self.wind_speed, self.wind_from
         p[Param.NOGO_ON] = self.nogo_on
-        p[Param.SAIL_PULL_WEIGHT], p[Param.SAIL_PULL_TO] = self.sail_pull_weight, self.sail_pull_to
+        p[Param.SAIL_PULL_ROOT_WEIGHT] = self.sail_pull_root_weight
+        p[Param.SAIL_PULL_TO] = self.sail_pull_to
         return p
 
     @classmethod
@@ -169,6 +172,6 @@ class NlpParameters:
             wind_speed=float(p[Param.WIND_SPEED]),
             wind_from=float(p[Param.WIND_FROM]),
             nogo_on=float(p[Param.NOGO_ON]),
-            sail_pull_weight=float(p[Param.SAIL_PULL_WEIGHT]),
+            sail_pull_root_weight=float(p[Param.SAIL_PULL_ROOT_WEIGHT]),
             sail_pull_to=float(p[Param.SAIL_PULL_TO]),
         )

@@ -220,9 +220,9 @@ class Transcription:
         for k in range(n):
             res.append(sq * uk_list[k])
         res.append(sr * (xk_list[n] - x_ref))
-        pull_w, pull_to = p[Param.SAIL_PULL_WEIGHT], p[Param.SAIL_PULL_TO]
+        pull_root_w, pull_to = p[Param.SAIL_PULL_ROOT_WEIGHT], p[Param.SAIL_PULL_TO]
         for k in range(1, n + 1):  # sail pull on every stage (a terminal one is put off)
-            res.append(ca.sqrt(pull_w / n) * (xk_list[k][_IX_DS] - pull_to))
+            res.append(pull_root_w * (1.0 / math.sqrt(n)) * (xk_list[k][_IX_DS] - pull_to))
         rho1, rho2 = settings.slack_linear, settings.slack_quadratic
         for k in range(1, n + 1):
             res.append(math.sqrt(rho2) * sk_list[k])
@@ -260,8 +260,9 @@ class Transcription:
         sail_pull_to: float = 0.0,
     ) -> np.ndarray:
         """Pack the parameter vector ``p`` (:class:`~.problem.NlpParameters`; SI, rad)."""
+        root_w = math.sqrt(sail_pull_weight)  # the NLP takes sqrt(w) (see Param)
         return NlpParameters(
-            x0, u_d, psi_ref, wind_speed, wind_from, nogo_on, sail_pull_weight, sail_pull_to
+            x0, u_d, psi_ref, wind_speed, wind_from, nogo_on, root_w, sail_pull_to
         ).pack()
 
     def pack(self, xs: np.ndarray, us: np.ndarray, slacks: np.ndarray | None = None) -> np.ndarray:
