@@ -35,3 +35,9 @@ STATE_NAMES = ("u", "v", "p", "r", "phi", "psi", "x", "y", "delta_s", "delta_r")
 N_SIM_STATE = len(S)
 N_CTRL_STATE = len(CONTROL_STATE)
 N_INPUT = 2
+
+
+def control_index(s: S) -> int:
+    """Position of simulation-state entry ``s`` in the 8-entry controller state
+    (:data:`CONTROL_STATE`); ``control_index(S.DS) == 6``."""
+    return CONTROL_STATE.index(s)

@@ -37,7 +37,7 @@ from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.control.nmpc.solvers import IpoptSolver, NmpcSolver, SolveResult
 from sailnmpc.control.nmpc.transcription import Transcription
 from sailnmpc.core.angles import heading_reference, in_no_go, wrap_angle
-from sailnmpc.core.state import CONTROL_STATE, N_INPUT, S
+from sailnmpc.core.state import CONTROL_STATE, N_INPUT, S, control_index
 from sailnmpc.core.status import SolveStatus
 from sailnmpc.core.types import Command, Reference, WindSample
 from sailnmpc.model.params import BoatParams, Limits
@@ -171,7 +171,8 @@ class NmpcController:
         if self.last_plan is None:
             planned = (float(state[S.DS]), float(state[S.U]))
         else:  # terminal sail angle and surge speed of the last plan
-            planned = (float(self.last_plan[0][-1, 6]), float(self.last_plan[0][-1, 0]))
+            end = self.last_plan[0][-1]
+            planned = (float(end[control_index(S.DS)]), float(end[control_index(S.U)]))
         self.sail_plan = self.sail_side(state, ref, wind.speed_mps, wind.from_rad, *planned)
         p = self.parameters(state, ref, wind)
         if self._plan is None:

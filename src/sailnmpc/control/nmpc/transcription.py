@@ -47,17 +47,17 @@ from sailnmpc.control.nmpc.problem import (
     NmpcProblem,
     Param,
 )
-from sailnmpc.core.state import N_CTRL_STATE, N_INPUT
+from sailnmpc.core.state import N_CTRL_STATE, N_INPUT, S, control_index
 from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
 N_SLACK = 3  # xi_u, xi_phi, xi_nogo per stage k = 1..N
 N_SOFT = 5  # soft-constraint rows per stage
-_IX_DS = 6
-_IX_DR = 7
-_IX_U = 0
-_IX_PHI = 4
-_IX_PSI = 5
+_IX_DS = control_index(S.DS)
+_IX_DR = control_index(S.DR)
+_IX_U = control_index(S.U)
+_IX_PHI = control_index(S.PHI)
+_IX_PSI = control_index(S.PSI)
 
 
 def discrete_step(
