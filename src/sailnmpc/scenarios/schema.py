@@ -37,6 +37,7 @@ from sailnmpc.scenarios.bounds import (
     WindSpeed,
     check_consistency,
 )
+from sailnmpc.scenarios.geo_schema import GeographySection, MissionSection, check_geography
 from sailnmpc.scenarios.presets import apply_preset
 from sailnmpc.scenarios.sections import (
     CheckedSection,
@@ -273,6 +274,8 @@ class Scenario(StrictModel):
     guidance: GuidanceSection = Field(default_factory=GuidanceSection)
     analysis: AnalysisSection = Field(default_factory=AnalysisSection)
     compare: CompareSection | None = None
+    geography: GeographySection | None = None  # the run on the earth (geo_schema.py)
+    mission: MissionSection | None = None  # the WRSC task it is scored as
     paper: dict[str, Any] = Field(default_factory=dict)
 
 
@@ -315,7 +318,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     """Validate a decoded TOML mapping; raises :class:`ScenarioError` (one line).
 
     Beyond the field types and ranges: every number finite, and the checks across fields
-    of :func:`sailnmpc.scenarios.bounds.check_consistency` (sizes, gusts, boat, limits).
+    of :func:`sailnmpc.scenarios.bounds.check_consistency` (sizes, gusts, boat, limits) and
+    :func:`sailnmpc.scenarios.geo_schema.check_geography` (positions in degrees, missions).
     """
     try:
         scen = Scenario.model_validate(apply_preset(data))  # [scenario] preset (presets.py)
@@ -324,6 +328,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     _check_finite(data, source, "")
     try:
         check_consistency(scen)
+        check_geography(scen)
     except ValueError as err:
         raise ScenarioError(f"{source}: {err}") from None
     return scen
