@@ -19,8 +19,10 @@ from typing import Any
 import numpy as np
 
 from sailnmpc.analysis import metrics
+from sailnmpc.analysis.mission_summary import mission_metrics
 from sailnmpc.scenarios import checks, schema
 from sailnmpc.scenarios.build import build_setup, limits, load_scenario
+from sailnmpc.scenarios.geo_schema import local_frame
 from sailnmpc.sim.log import Log, Result
 from sailnmpc.sim.loop import Setup, simulate
 from sailnmpc.sim.messages import casadi_warnings_collected
@@ -111,6 +113,9 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
         legs = trajectory.legs if trajectory is not None else scen.reference.legs
         speeds = [leg.speed_mps for leg in legs]
         m["legs"] = metrics.leg_metrics(result, ends, speeds, scen.analysis.leg_settle_s)
+    score = mission_metrics(scen, result)
+    if score is not None:  # a [mission] or a course of marks (issue 16)
+        m["score"] = score
     expanded = scen.model_dump(mode="json")
     if controller is not None:
         expanded["controller"] = controller.model_dump(mode="json")
@@ -157,12 +162,20 @@ def run_warnings(scen: schema.Scenario, result: Result) -> tuple[list[dict], lis
 def write_run(
     out: Path, scen: schema.Scenario, result: Result, summary: dict, figures: bool = True
 ) -> list[Path]:
-    """Write ``timeseries.csv``, ``timing.csv`` (the wall-clock columns), ``summary.json``
-    and the figures into folder ``out``."""
+    """Write ``timeseries.csv``, ``timing.csv`` (the wall-clock columns), ``summary.json``,
+    ``track_wgs84.csv`` when the scenario has a ``[geography]``
+    (:mod:`~sailnmpc.analysis.wgs84_track`) and the figures into folder ``out``."""
     written = [out / "timeseries.csv", out / "timing.csv", out / "summary.json"]
     written[0].write_text(result.to_csv_text())
     written[1].write_text(result.timing_csv_text())
     written[2].write_text(json.dumps(summary, indent=2, sort_keys=True, default=float) + "\n")
+    frame = local_frame(scen)
+    if frame is not None and scen.geography is not None:
+        from sailnmpc.analysis.wgs84_track import FILE_NAME, track_csv_text
+
+        text = track_csv_text(result.t_s, result["x_m"], result["y_m"], frame, scen.geography.start)
+        written.append(out / FILE_NAME)
+        written[-1].write_text(text)
     if figures:
         from sailnmpc.analysis import plots  # matplotlib only when figures are drawn
 

@@ -1,4 +1,4 @@
-"""Command line: sailnmpc list | run | compare | polar | report | animate | sweep.
+"""Command line: sailnmpc list | run | compare | polar | report | animate | sweep | score.
 
 Every user-facing error is one line on stderr naming the file and field, exit code 2
 (bad input) or 1 (a run that could not finish: it capsized or diverged, the reason in one
@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from sailnmpc.analysis.cli_extra import add_animate_parser, add_report_parser
+from sailnmpc.analysis.score_cli import add_score_parser
 from sailnmpc.campaign.cli import add_sweep_parser
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.outputs import (
@@ -131,6 +132,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"wall {m['wall_time_s']:.1f} s, solver failures {m['solver_failures']}, "
             f"max |roll| {m['max_abs_roll_deg']:.2f} deg, mean u {m['mean_u_mps']:.3f} m/s"
         )
+        if "score" in m:
+            from sailnmpc.analysis.mission_summary import mission_line
+
+            print(mission_line(m["score"]))
         text = tables.run_tables(m, scen.paper)
         if text:
             print(text)
@@ -266,6 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_report_parser(sub)
     add_animate_parser(sub)
     add_sweep_parser(sub)
+    add_score_parser(sub)
     for sp in sub.choices.values():  # --debug also after the command
         sp.add_argument(
             "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS

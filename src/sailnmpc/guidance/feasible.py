@@ -21,13 +21,18 @@ earth-frame velocity of paper Eq. 2: along a direction at ``a`` from the heading
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from sailnmpc.core.angles import wrap_angle
 
 if TYPE_CHECKING:
+    from sailnmpc.core.mission import Mark
     from sailnmpc.model.polar import Polar
 
 
@@ -144,3 +149,82 @@ def close_hauled(
         return None
     s = (1 if rel > 0.0 else -1) if abs(rel) > 1e-9 else (1 if prefer >= 0 else -1)
     return wrap_angle(wind_from_rad + s * board_rad)
+
+
+def _steady_velocities(polar: Polar, scale: float, step_rad: float) -> np.ndarray:
+    """Earth-frame steady velocities (m/s) at headings all round the wind, as rows
+    ``(towards the wind, to its right)`` in a frame whose x axis points at the wind's
+    from-direction (paper Eq. 2 with the polar's sway and roll), plus the polar's best-VMG
+    trim on both tacks (its cross component taken from the maximum-speed trim there)."""
+    twa = np.arange(-math.pi, math.pi, step_rad)
+    u = polar.speed_at(twa) * scale
+    v = polar.sway_at(twa) * scale * np.cos(polar.roll_at(twa))
+    rows = [np.column_stack((u * np.cos(twa) - v * np.sin(twa), u * np.sin(twa) + v * np.cos(twa)))]
+    if math.isfinite(polar.best_vmg_mps):
+        a = polar.no_go_half_rad
+        cross = made_good(polar, a, math.pi / 2, scale)
+        vmg = polar.best_vmg_mps * scale
+        rows.append(np.array([[vmg, cross], [vmg, -cross]]))
+    return np.vstack(rows)
+
+
+def best_made_good(
+    polar: Polar, bearing_twa_rad: float, scale: float = 1.0, step_rad: float = math.radians(0.5)
+) -> float:
+    """The best speed (m/s) a boat can make good along a bearing ``bearing_twa_rad`` off the
+    wind's from-direction, tacking or gybing freely between any two steady headings with no
+    manoeuvre losses: the largest ``s`` with ``s b`` in the convex hull of the polar's steady
+    velocities (:func:`_steady_velocities`, headings every ``step_rad``), i.e. the best mix of
+    two headings whose cross-bearing velocities cancel. Velocities are multiplied by
+    ``scale`` (the wind speed over the polar's, spec [A15])."""
+    vel = _steady_velocities(polar, scale, step_rad)
+    c, s = math.cos(bearing_twa_rad), math.sin(bearing_twa_rad)
+    along = vel[:, 0] * c + vel[:, 1] * s
+    cross = -vel[:, 0] * s + vel[:, 1] * c
+    pos, neg = cross >= 0.0, cross < 0.0
+    if not (pos.any() and neg.any()):
+        return float(max(along.max(), 0.0))
+    cp, ap = cross[pos][:, None], along[pos][:, None]
+    cn, an = cross[neg][None, :], along[neg][None, :]
+    w = -cn / (cp - cn)  # the share of the right-hand heading that cancels the cross velocity
+    return float(max((w * ap + (1.0 - w) * an).max(), 0.0))
+
+
+def leg_lower_bounds_s(
+    polar: Polar,
+    points: Sequence[tuple[float, float]],
+    wind_from_rad: float,
+    wind_speed_mps: float | None = None,
+) -> list[float]:
+    """Each leg's least time (s) between consecutive ``points`` (north, east in m): its length
+    over :func:`best_made_good` along its bearing, in a steady wind from ``wind_from_rad``
+    (rad) of ``wind_speed_mps`` (m/s; default: the polar's). ``inf`` for a leg no steady
+    heading makes good."""
+    scale = 1.0 if wind_speed_mps is None else max(wind_speed_mps, 0.0) / polar.wind_speed_mps
+    out = []
+    for (n0, e0), (n1, e1) in itertools.pairwise(points):
+        length = math.hypot(n1 - n0, e1 - e0)
+        if length == 0.0:
+            out.append(0.0)
+            continue
+        vmg = best_made_good(polar, math.atan2(e1 - e0, n1 - n0) - wind_from_rad, scale)
+        out.append(length / vmg if vmg > 0.0 else math.inf)
+    return out
+
+
+def lower_bound_s(
+    polar: Polar,
+    marks: Sequence[Mark],
+    start: tuple[float, float] | None,
+    wind_from_rad: float,
+    wind_speed_mps: float | None = None,
+) -> float:
+    """The polar's lower bound (s) of the time to sail a course (issue 16): the sum of
+    :func:`leg_lower_bounds_s` from ``start`` (north, east in m) through the marks' centres,
+    or from the first mark to the last when ``start`` is ``None`` (the WRSC fleet race's
+    timed part). No boat of this model beats it in that steady wind, except by cutting
+    inside the acceptance circles (the legs run centre to centre) or riding gusts."""
+    points = [(m.north_m, m.east_m) for m in marks]
+    if start is not None:
+        points.insert(0, (float(start[0]), float(start[1])))
+    return float(sum(leg_lower_bounds_s(polar, points, wind_from_rad, wind_speed_mps)))
