@@ -75,7 +75,8 @@ def mission_line(score: dict[str, Any]) -> str:
         valid = "" if score["valid"] else " (not valid: " + _why(score) + ")"
         return (
             f"station-keeping: entered at {score['entered_s']:g} s, "
-            f"Pc {score['pc_offset_m']:.2f} m from the centre, 95 % radius {score['radius_m']:.2f} m{valid}"
+            f"Pc {score['pc_offset_m']:.2f} m from the centre, "
+            f"95 % radius {score['radius_m']:.2f} m{valid}"
         )
     bound = score.get("lower_bound_s")
     beside = f" (polar lower bound {bound:.1f} s" if bound is not None else ""
