@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from datetime import UTC, datetime
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field, field_validator, model_validator
 
@@ -24,8 +24,8 @@ from sailnmpc.core.mission import Mark, Side, Station
 from sailnmpc.geo import GeoError, LocalFrame
 from sailnmpc.scenarios.sections import StrictModel
 
-if TYPE_CHECKING:
-    from sailnmpc.scenarios.schema import Scenario
+#: a validated :class:`sailnmpc.scenarios.schema.Scenario` (which imports this module)
+Scenario = Any
 
 #: ``t = 0`` of a run whose ``[geography]`` gives no ``start_utc``
 DEFAULT_START_UTC = "2000-01-01T00:00:00Z"
