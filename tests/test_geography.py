@@ -194,3 +194,39 @@ def test_bad_score_options_are_one_line_exit_2(geo_run, tmp_path, capsys):
         assert main(["score", *argv]) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and words in err, (argv, err)
+
+
+def test_score_prints_the_polar_lower_bound(geo_run, capsys):
+    import math
+
+    from sailnmpc.core.mission import Mark
+    from sailnmpc.guidance.feasible import lower_bound_s
+    from sailnmpc.model.params import Limits, seagull
+    from sailnmpc.model.polar import compute_polar
+
+    _, run = geo_run
+    rows = (run / "track_wgs84.csv").read_text().splitlines()
+    b = rows[1 + 12].split(",")[1:]  # the boat's position at t = 12 s
+    capsys.readouterr()
+    argv = ["score", "fleet-race", str(run / "track_wgs84.csv"), "--mark", "29.86710,121.53870",
+            "--mark", ",".join(b), "--wind-from", "30", "--wind-speed", "10", "--json"]  # fmt: skip
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["elapsed_s"] <= 12.0 and out["wind_from_deg"] == 30.0
+    frame = LocalFrame(29.86710, 121.53870)
+    marks = [Mark(0.0, 0.0, 5.0), Mark(*frame.to_local(float(b[0]), float(b[1])), 5.0)]
+    polar = compute_polar(seagull(), Limits(), 10.0)
+    expected = lower_bound_s(polar, marks, None, math.radians(30.0))
+    assert out["lower_bound_s"] == pytest.approx(expected, rel=1e-6)
+    assert out["elapsed_over_bound"] == pytest.approx(out["elapsed_s"] / expected, rel=1e-5)
+
+
+def test_set_takes_a_utc_time():
+    from sailnmpc.campaign.edit import parse_overrides
+
+    assert parse_overrides(["geography.start_utc=2019-08-25T10:00:00Z"]) == {
+        "geography.start_utc": "2019-08-25T10:00:00Z"
+    }
+    from sailnmpc.campaign.edit import parse_values
+
+    assert parse_values("0:90:45", "--vary") == [0, 45]  # ranges are still ranges

@@ -58,6 +58,19 @@ def add_score_parser(subparsers: Any) -> argparse.ArgumentParser:
         "with --scenario: the scenario's)",
     )
     sp.add_argument("--duration", type=float, help="station keeping: the window in s (default 300)")
+    sp.add_argument(
+        "--wind-from",
+        type=float,
+        metavar="DEG",
+        help="fleet race: also print the polar's lower bound of the time from the first mark "
+        "to the last in a steady wind from DEG (with --scenario: its [wind] by default)",
+    )
+    sp.add_argument(
+        "--wind-speed",
+        type=float,
+        metavar="MPS",
+        help="the wind speed for --wind-from (default 12, with --scenario: its [wind])",
+    )
     sp.add_argument("--json", action="store_true", help="print the score as JSON")
     sp.set_defaults(fn=cmd_score)
     return sp
@@ -150,12 +163,63 @@ def cmd_score(args: argparse.Namespace) -> int:
     else:
         score = score_station_keeping(track.t_s, north, east, target)
     out = score.to_json_dict()
+    wind = _wind(args)
+    if wind is not None and args.task == "fleet-race":
+        out.update(_bound(target, wind, score.elapsed_s))
     out["track_start_utc"] = track.start.strftime("%Y-%m-%dT%H:%M:%SZ")
     if args.json:
         print(json.dumps(out, indent=2, sort_keys=True))
     else:
         print(_text(out))
     return 0
+
+
+def _wind(args: argparse.Namespace) -> tuple[float, float, Any] | None:
+    """``(from_deg, speed_mps, scenario or None)`` of the lower bound, or ``None`` when not
+    asked for."""
+    from sailnmpc.scenarios.bounds import MAX_WIND_SPEED_MPS
+
+    speed = args.wind_speed
+    if speed is not None and not (math.isfinite(speed) and 0.0 < speed <= MAX_WIND_SPEED_MPS):
+        raise ScenarioError(f"--wind-speed: expected 0 < value <= {MAX_WIND_SPEED_MPS:g} m/s")
+    if args.wind_from is not None and not math.isfinite(args.wind_from):
+        raise ScenarioError("--wind-from: expected a finite number of degrees")
+    from_deg = args.wind_from
+    scen = None
+    if args.scenario and args.task == "fleet-race":
+        from sailnmpc.scenarios.build import load_scenario
+
+        scen = load_scenario(args.scenario)[0]
+        wind = scen.wind
+        if from_deg is None:
+            from_deg = getattr(wind, "from_deg", None)
+        if speed is None:
+            speed = getattr(wind, "speed_mps", None)
+    if from_deg is None:
+        return None
+    return float(from_deg), float(speed or 12.0), scen
+
+
+def _bound(marks: Any, wind: tuple[float, float, Any], elapsed_s: float) -> dict[str, Any]:
+    """The polar's lower bound (``lower_bound_s``, the wind, ``elapsed_over_bound``) of the
+    scenario's boat (default: the Seagull within Table 1's limits)."""
+    from sailnmpc.guidance.feasible import lower_bound_s
+    from sailnmpc.model.params import Limits, seagull
+    from sailnmpc.model.polar import compute_polar
+    from sailnmpc.scenarios.build import boat_params, limits
+
+    scen = wind[2]
+    boat = seagull() if scen is None else boat_params(scen.boat)
+    lim = Limits() if scen is None else limits(scen.limits)
+    polar = compute_polar(boat, lim, wind[1])
+    bound = lower_bound_s(polar, marks, None, math.radians(wind[0]))
+    ratio = elapsed_s / bound if bound > 0.0 and math.isfinite(elapsed_s) else math.nan
+    return {
+        "wind_from_deg": wind[0],
+        "wind_speed_mps": wind[1],
+        "lower_bound_s": round(bound, 6) if math.isfinite(bound) else None,
+        "elapsed_over_bound": round(ratio, 6) if math.isfinite(ratio) else None,
+    }
 
 
 def _text(out: dict[str, Any]) -> str:
@@ -168,6 +232,13 @@ def _text(out: dict[str, Any]) -> str:
             lines.append(f"fleet-race: elapsed {out['elapsed_s']:g} s (first mark to last)")
         else:
             lines.append(f"fleet-race: not finished ({out['marks_reached']}/{out['marks']} marks)")
+        if out.get("lower_bound_s") is not None:
+            ratio = out["elapsed_over_bound"]
+            lines.append(
+                f"polar lower bound {out['lower_bound_s']:.1f} s (wind "
+                f"{out['wind_speed_mps']:g} m/s from {out['wind_from_deg']:g} deg)"
+                + ("" if ratio is None else f"; elapsed / bound = {ratio:.2f}")
+            )
         return "\n".join(lines)
     if out["entered_s"] is None:
         lines.append("station-keeping: never within the circle (no score)")

@@ -37,6 +37,12 @@ def _is_int_text(text: str) -> bool:
     return re.fullmatch(r"\s*[+-]?\d+\s*", text) is not None
 
 
+def _is_utc_times(text: str) -> bool:
+    """Whether ``text`` is a comma list of ISO 8601 times (their colons are no range)."""
+    stamp = r"\s*\d{4}-\d\d-\d\dT\d\d:\d\d(:\d\d)?(\.\d+)?(Z|[+-]\d\d:\d\d)?\s*"
+    return all(re.fullmatch(stamp, item) for item in text.split(","))
+
+
 def parse_values(text: str, what: str) -> list[Any]:
     """Values of a ``--vary``/``--rotate`` text.
 
@@ -44,7 +50,8 @@ def parse_values(text: str, what: str) -> list[Any]:
     ----------
     text : str
         ``a:b:step`` (end-exclusive like ``range``, floats allowed, ``a:b`` means step 1;
-        integers stay integers) or a comma list ``v1,v2,...`` (numbers, true/false, words).
+        integers stay integers) or a comma list ``v1,v2,...`` (numbers, true/false, words,
+        ISO 8601 times such as ``2019-08-25T10:00:00Z``).
     what : str
         The option, for the error message.
 
@@ -53,7 +60,7 @@ def parse_values(text: str, what: str) -> list[Any]:
     list
         The values, in order.
     """
-    if ":" in text:
+    if ":" in text and not _is_utc_times(text):
         parts = text.split(":")
         if len(parts) not in (2, 3):
             raise ScenarioError(f"{what}: expected a:b:step or a comma list (got {text!r})")
