@@ -182,12 +182,15 @@ def test_bad_score_options_are_one_line_exit_2(geo_run, tmp_path, capsys):
     bad_track = tmp_path / "bad.csv"
     bad_track.write_text("time,latitude,longitude\n2019-08-25T10:00:00Z,95.0,121.5\n")
     cases = [
-        (["fleet-race", track, "--mark", "95,121.5"], "--mark: latitude"),
+        (
+            ["fleet-race", track, "--mark", "95,121.5"],
+            "--mark 95,121.5: latitude 95.0 deg is outside",
+        ),
         (["fleet-race", track, "--mark", "29.8671,121.5387", "--mark=-29.8671,-58.4613"], "km"),
         (["fleet-race", track, "--mark", "29.8671,121.5387", "--radius", "0"], "--radius"),
         (["fleet-race", track], "give either --mark"),
         (["station-keeping", track, "--mark", "29.8671,121.5387"], "--mark: not an option"),
-        (["fleet-race", str(bad_track), "--mark", "29.8671,121.5387"], "line 2: latitude"),
+        (["fleet-race", str(bad_track), "--mark", "29.8671,121.5387"], "line 2: latitude 95.0"),
         (["fleet-race", str(tmp_path / "none.csv"), "--mark", "29.8,121.5"], "cannot read"),
     ]
     for argv, words in cases:

@@ -77,14 +77,16 @@ def add_score_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def _latlon(text: str, option: str) -> tuple[float, float]:
+    from sailnmpc.geo import GeoError, check_latlon
+
     try:
         lat, lon = (float(c) for c in text.split(","))
     except ValueError:
         raise ScenarioError(f"{option}: expected LAT,LON in degrees (got {text!r})") from None
-    if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
-        raise ScenarioError(f"{option}: latitude: expected -90..90 deg (got {text!r})")
-    if not (math.isfinite(lon) and -180.0 <= lon <= 180.0):
-        raise ScenarioError(f"{option}: longitude: expected -180..180 deg (got {text!r})")
+    try:
+        check_latlon(lat, lon)
+    except GeoError as err:
+        raise ScenarioError(f"{option} {text}: {err}") from None
     return lat, lon
 
 

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from sailnmpc.geo import LocalFrame
+from sailnmpc.geo import GeoError, LocalFrame, check_latlon
 from sailnmpc.scenarios.schema import ScenarioError
 
 HEADER = "time,latitude,longitude"
@@ -104,10 +104,10 @@ def read_track(path: Path) -> WgsTrack:
             lat, lon = float(cells[1]), float(cells[2])
         except ValueError:
             raise TrackError(f"{path}: line {i}: expected numbers (got {line!r})") from None
-        if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
-            raise TrackError(f"{path}: line {i}: latitude: expected -90..90 (got {cells[1]})")
-        if not (math.isfinite(lon) and -180.0 <= lon <= 180.0):
-            raise TrackError(f"{path}: line {i}: longitude: expected -180..180 (got {cells[2]})")
+        try:
+            check_latlon(lat, lon)
+        except GeoError as err:
+            raise TrackError(f"{path}: line {i}: {err}") from None
         if times and when <= times[-1]:
             raise TrackError(f"{path}: line {i}: time: not after the previous row's")
         times.append(when)

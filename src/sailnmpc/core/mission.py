@@ -14,6 +14,16 @@ from dataclasses import dataclass
 from enum import Enum
 
 
+def _check(obj: object, what: str, finite: tuple[str, ...], positive: tuple[str, ...]) -> None:
+    """Raise ``ValueError`` naming the first of ``obj``'s fields ``finite`` that is not a
+    finite number or of its fields ``positive`` that is not a positive finite one."""
+    for name in finite + positive:
+        value = getattr(obj, name)
+        if not math.isfinite(value) or (name in positive and value <= 0.0):
+            kind = "a positive finite number" if name in positive else "finite"
+            raise ValueError(f"{what} {name} must be {kind}, got {value}")
+
+
 class Side(Enum):
     """The side on which a mark is left when it is rounded: ``ANY`` when only the acceptance
     radius counts (the WRSC fleet race), ``PORT`` / ``STARBOARD`` otherwise."""
@@ -50,12 +60,7 @@ class Mark:
     name: str = ""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.north_m) and math.isfinite(self.east_m)):
-            raise ValueError(f"mark position must be finite, got ({self.north_m}, {self.east_m})")
-        if not (math.isfinite(self.radius_m) and self.radius_m > 0.0):
-            raise ValueError(
-                f"mark radius must be a positive number of metres, got {self.radius_m}"
-            )
+        _check(self, "mark", ("north_m", "east_m"), ("radius_m",))
 
     def distance_m(self, north_m: float, east_m: float) -> float:
         """Horizontal distance (m) from the point (``north_m``, ``east_m``) to the mark."""
@@ -73,16 +78,7 @@ class Station:
     duration_s: float = 300.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.north_m) and math.isfinite(self.east_m)):
-            raise ValueError(f"station centre must be finite, got ({self.north_m}, {self.east_m})")
-        if not (math.isfinite(self.radius_m) and self.radius_m > 0.0):
-            raise ValueError(
-                f"station radius must be a positive number of metres, got {self.radius_m}"
-            )
-        if not (math.isfinite(self.duration_s) and self.duration_s > 0.0):
-            raise ValueError(
-                f"station duration must be a positive number of seconds, got {self.duration_s}"
-            )
+        _check(self, "station", ("north_m", "east_m"), ("radius_m", "duration_s"))
 
 
 @dataclass(frozen=True)
@@ -101,10 +97,7 @@ class StationRules:
     fraction: float = 0.95
 
     def __post_init__(self) -> None:
-        for name in ("entry_radius_m", "window_s", "centre_radius_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be a positive finite number, got {value}")
+        _check(self, "station rules", (), ("entry_radius_m", "window_s", "centre_radius_m"))
         if not 0.0 < self.fraction <= 1.0:
             raise ValueError(f"fraction must be in (0, 1], got {self.fraction}")
 
