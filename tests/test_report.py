@@ -16,7 +16,8 @@ import pytest
 
 from sailnmpc.analysis import tables
 from sailnmpc.analysis.cli_extra import add_report_parser
-from sailnmpc.analysis.report import ReportError, text_table_to_html, write_report
+from sailnmpc.analysis.html_tables import text_table_to_html
+from sailnmpc.analysis.report import ReportError, write_report
 from sailnmpc.cli import main
 
 TRAJ = """

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from sailnmpc.analysis import metrics
+from sailnmpc.analysis.formats import FigureFormat
 from sailnmpc.analysis.mission_summary import mission_metrics
 from sailnmpc.scenarios import checks, schema
 from sailnmpc.scenarios.build import build_setup, limits, load_scenario
@@ -160,11 +161,17 @@ def run_warnings(scen: schema.Scenario, result: Result) -> tuple[list[dict], lis
 
 
 def write_run(
-    out: Path, scen: schema.Scenario, result: Result, summary: dict, figures: bool = True
+    out: Path,
+    scen: schema.Scenario,
+    result: Result,
+    summary: dict,
+    figures: bool = True,
+    figure_format: FigureFormat = FigureFormat.PNG,
 ) -> list[Path]:
     """Write ``timeseries.csv``, ``timing.csv`` (the wall-clock columns), ``summary.json``,
     ``track_wgs84.csv`` when the scenario has a ``[geography]``
-    (:mod:`~sailnmpc.analysis.wgs84_track`) and the figures into folder ``out``."""
+    (:mod:`~sailnmpc.analysis.wgs84_track`) and the figures (in ``figure_format``; see
+    :func:`sailnmpc.analysis.figures.write_run_figures`) into folder ``out``."""
     written = [out / "timeseries.csv", out / "timing.csv", out / "summary.json"]
     written[0].write_text(result.to_csv_text())
     written[1].write_text(result.timing_csv_text())
@@ -177,14 +184,11 @@ def write_run(
         written.append(out / FILE_NAME)
         written[-1].write_text(text)
     if figures:
-        from sailnmpc.analysis import plots  # matplotlib only when figures are drawn
+        from sailnmpc.analysis import closeup  # matplotlib only when figures are drawn
+        from sailnmpc.analysis.figures import write_run_figures
 
-        name = scen.scenario.name
-        written.append(plots.states_figure(result, out / "states.png", title=name))
-        corridor = scen.guidance.corridor_m if _leg_ends(scen) else None
-        written.append(plots.track_figure(result, out / "track.png", corridor, title=name))
-        if corridor is not None:
-            written.append(plots.tracking_errors_figure(result, out / "errors.png", corridor))
+        spec = closeup.FigureSpec.from_scenario(summary["scenario"])
+        written += write_run_figures(result, out, spec, figure_format)
     return written
 
 
@@ -199,6 +203,7 @@ def run_to_dir(
     *,
     force: bool = False,
     report: bool = False,
+    figure_format: FigureFormat = FigureFormat.PNG,
 ) -> tuple[Result, dict]:
     """Simulate and write everything into ``out_dir`` as one transaction.
 
@@ -208,12 +213,12 @@ def run_to_dir(
     a temporary sibling folder that is swapped in at the end, so an exception or an
     interrupt leaves the old folder (or none) untouched; see
     :func:`~sailnmpc.sim.outputs.output_transaction`. ``solver_messages``: see
-    :func:`simulate_scenario`.
+    :func:`simulate_scenario`. ``figure_format``: PNG or SVG figures.
     """
     with output_transaction(out_dir, force=force) as tmp:
         result = simulate_scenario(scen, base_dir, controller_section, progress, solver_messages)
         summary = summarize(scen, result, controller_section)
-        write_run(tmp, scen, result, summary, figures)
+        write_run(tmp, scen, result, summary, figures, figure_format)
         if report:
             from sailnmpc.analysis.report import write_report
 

@@ -16,7 +16,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from sailnmpc.analysis.cli_extra import add_animate_parser, add_report_parser
+from sailnmpc.analysis.cli_extra import (
+    add_animate_parser,
+    add_format_argument,
+    add_report_parser,
+)
 from sailnmpc.analysis.score_cli import add_score_parser
 from sailnmpc.campaign.cli import add_sweep_parser
 from sailnmpc.scenarios.schema import ScenarioError
@@ -104,6 +108,7 @@ def _warn(lines: Sequence[str], prefix: str = "") -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from sailnmpc.analysis import tables
+    from sailnmpc.analysis.formats import FigureFormat
     from sailnmpc.api import run_to_dir
 
     scen, base = _load(args)
@@ -120,6 +125,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             solver_messages=args.debug,
             force=args.force,
             report=True,
+            figure_format=FigureFormat(args.format),
         )
     finally:
         if bar is not None:
@@ -150,6 +156,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     import json
 
     from sailnmpc.analysis import plots, tables
+    from sailnmpc.analysis.formats import FigureFormat
     from sailnmpc.analysis.report import write_report
     from sailnmpc.api import simulate_scenario, summarize, write_run
 
@@ -157,6 +164,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if scen.compare is None:
         raise ScenarioError(f"{args.scenario}: compare: the scenario has no [compare] table")
     out = Path(args.out or f"out/{scen.scenario.name}-compare")
+    fmt = FigureFormat(args.format)
     results, metrics, summaries = {}, {}, {}
     with output_transaction(out, force=args.force) as tmp:
         for section in scen.compare.controllers:
@@ -173,8 +181,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
             metrics[section.kind] = summaries[section.kind]["metrics"]
         for name, res in results.items():
             (tmp / name).mkdir()
-            write_run(tmp / name, scen, res, summaries[name])
-        plots.compare_figure(results, tmp / "compare.png", title=scen.scenario.name)
+            write_run(tmp / name, scen, res, summaries[name], figure_format=fmt)
+        plots.compare_figure(results, tmp / f"compare.{fmt.value}", title=scen.scenario.name)
         (tmp / "compare.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
         write_report(tmp)
     with after_commit(out):
@@ -262,6 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
         sp.add_argument("--force", action="store_true", help=FORCE_HELP)
+        add_format_argument(sp)
         sp.set_defaults(fn=fn)
     sp = sub.add_parser("polar", help="speed polar and no-go zone")
     sp.add_argument("--wind-speed", type=float, default=12.0, help="true wind speed (m/s)")

@@ -20,19 +20,46 @@ def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
         "report", help="(re)write DIR/report.html for a run or compare folder"
     )
     sp.add_argument("dir", help="a folder written by `sailnmpc run` or `sailnmpc compare`")
+    sp.add_argument(
+        "--window",
+        metavar="T0:T1",
+        help="redraw the figures over t = T0..T1 s only, every sample, into "
+        "DIR/window-T0-T1s/ with its own report.html",
+    )
+    add_format_argument(sp, default=None)
     sp.set_defaults(fn=cmd_report)
     return sp
 
 
+def add_format_argument(sp: argparse.ArgumentParser, default: str | None = "png") -> None:
+    """Add ``--format png|svg`` (the figures' image format) to a sub-parser."""
+    from sailnmpc.analysis.formats import FigureFormat
+
+    sp.add_argument(
+        "--format",
+        choices=[f.value for f in FigureFormat],
+        default=default,
+        help="image format of the figures"
+        + (f" (default {default})" if default else " (redrawn from the logs when given)"),
+    )
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the self-contained HTML report of ``args.dir``."""
+    from sailnmpc.analysis.formats import FigureFormat
     from sailnmpc.analysis.report import write_report
     from sailnmpc.sim.outputs import folder_lock
 
+    window = None
+    if args.window is not None:
+        from sailnmpc.analysis.figures import parse_window
+
+        window = parse_window(args.window)
+    fmt = None if args.format is None else FigureFormat(args.format)
     folder = Path(args.dir)
     lock = folder_lock(folder) if folder.is_dir() else contextlib.nullcontext()
     with lock:  # a report.html update is tmp+rename; the lock keeps a run from swapping
-        path = write_report(folder)
+        path = write_report(folder, window, fmt)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return 0
 

@@ -9,15 +9,19 @@ needs no other file, no network and no JavaScript. The metric tables are the tex
 from __future__ import annotations
 
 import base64
-import html
 import json
 import os
-import re
 import tempfile
 from pathlib import Path
-from typing import Any
 
 from sailnmpc.analysis import tables
+from sailnmpc.analysis.formats import FigureFormat
+from sailnmpc.analysis.html_tables import (
+    esc,
+    key_metrics_table,
+    scenario_table,
+    text_tables_to_html,
+)
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.outputs import OutputError
 
@@ -35,166 +39,52 @@ figcaption{color:#555;font-size:.9em}.bad{color:#b00;font-weight:600}code{font-s
 .warn{border:1px solid #c90;background:#fff8e1;padding:.4em 1em .4em 2em}
 """
 
-_CAPTIONS = {  # also the order of the figures on the page (others follow by name)
-    "compare.png": "Controllers compared (like Fig. 10): velocity, attitude and control errors.",
-    "track.png": "Track seen from above (east right, north up, like Fig. 12), with the "
-    "reference point's path and, on upwind legs, the corridor of half-width d.",
-    "states.png": "States (like paper Fig. 11): (a) velocity, (b) roll and heading, "
-    "(c) control errors, (d) sail and rudder angles, (e) true wind, (f) actuator rates.",
-    "errors.png": "Position and tracking errors x_e (along-track) and y_e (cross-track) "
+_CAPTIONS = {  # by file stem; also the order of the figures on the page (others follow by name)
+    "compare": "Controllers compared (like Fig. 10): velocity, attitude and control errors.",
+    "track": "Track seen from above (east right, north up, like Fig. 12), with the "
+    "reference point's path, on upwind legs the corridor of half-width d, and the stretches "
+    "shown in the close-ups.",
+    "states": "States (like paper Fig. 11): (a) velocity, (b) roll and heading, "
+    "(c) control errors, (d) sail and rudder angles, (e) true wind, (f) actuator rates; "
+    "a long run is drawn as bin means (lines) and min-max (bands), the rates as mean |rate|.",
+    "closeup-tack": "Close-up of one tack, every sample (the tack nearest the largest "
+    "|x_e| after settling; its time in the title): track with heading arrows and states.",
+    "closeup-corner": "Close-up of one corner, every sample (the leg boundary or set-point "
+    "change after which the error peaks highest; its time in the title).",
+    "errors": "Position and tracking errors x_e (along-track) and y_e (cross-track) "
     "(like Fig. 13), with the corridor bounds.",
-    "polar.png": "Steady-state speed polar and no-go zone.",
+    "polar": "Steady-state speed polar and no-go zone.",
 }
+_MIME = {FigureFormat.PNG: "image/png", FigureFormat.SVG: "image/svg+xml"}
 
 
 class ReportError(ScenarioError):
     """The folder is not a run or compare folder; ``str(err)`` is one line."""
 
 
-def _esc(v: Any) -> str:
-    return html.escape(str(v), quote=True)
-
-
-def _is_num(cell: str) -> bool:
-    return bool(re.fullmatch(r"[-+]?\d+(\.\d+)?|-", cell))
-
-
-def text_table_to_html(block: str) -> str:
-    """Convert one text table of :mod:`~sailnmpc.analysis.tables` to an HTML ``<table>``.
-
-    Parameters
-    ----------
-    block : str
-        A title line, a header line, a dashed rule and the rows; columns are left-aligned
-        at the header's cell positions (``tables._grid``).
-
-    Returns
-    -------
-    str
-        The HTML table; rows whose ``source`` cell is ``paper`` get ``class="paper"``.
-    """
-    lines = [ln for ln in block.splitlines() if ln.strip()]
-    title, header, body = lines[0], lines[1], lines[3:]
-    starts = [m.start() for m in re.finditer(r"\S+(?: \S+)*", header)]
-    bounds = list(zip(starts, [*starts[1:], None], strict=True))
-
-    def cells(line: str) -> list[str]:
-        return [line[a:b].strip() for a, b in bounds]
-
-    head = "".join(f"<th>{_esc(c)}</th>" for c in cells(header))
-    out = [f"<table><caption>{_esc(title)}</caption><thead><tr>{head}</tr></thead><tbody>"]
-    for line in body:
-        row = cells(line)
-        cls = ' class="paper"' if "paper" in row[:2] else ""
-        tds = "".join(
-            f'<td class="num">{_esc(c)}</td>' if _is_num(c) else f"<td>{_esc(c)}</td>" for c in row
-        )
-        out.append(f"<tr{cls}>{tds}</tr>")
-    out.append("</tbody></table>")
-    return "".join(out)
-
-
-def text_tables_to_html(text: str) -> str:
-    """Convert blank-line separated text tables to HTML tables (empty text gives "")."""
-    blocks = [b for b in re.split(r"\n\s*\n", text) if b.strip()]
-    return "\n".join(text_table_to_html(b) for b in blocks)
-
-
-def _value(v: Any) -> str:
-    if isinstance(v, float):
-        return f"{v:g}"
-    if isinstance(v, list | dict):
-        return json.dumps(v, separators=(", ", ": "))
-    return str(v)
-
-
-def scenario_table(scenario: dict) -> str:
-    """A two-column HTML table of the expanded scenario, one header row per section.
-
-    Unset (``null``) fields, which take the preset's or the default value, are left out.
-    """
-    rows = []
-    for section in sorted(scenario):
-        value = scenario[section]
-        if value is None or value == {} or section == "paper":
-            continue
-        rows.append(f'<tr class="section"><th colspan="2">[{_esc(section)}]</th></tr>')
-        items = value.items() if isinstance(value, dict) else [("", value)]
-        for key, v in items:
-            if v is None:
-                continue
-            rows.append(f"<tr><td><code>{_esc(key)}</code></td><td>{_esc(_value(v))}</td></tr>")
-    return "<table><tbody>" + "".join(rows) + "</tbody></table>"
-
-
-def _violations(m: dict) -> tuple[int, str]:
-    cv = m.get("constraint_violations", {})
-    total = int(sum(cv.values()))
-    parts = [f"{k} {v}" for k, v in sorted(cv.items()) if v]
-    return total, (", ".join(parts) if parts else "none")
-
-
-def _key_rows(m: dict) -> list[tuple[str, str, bool]]:
-    total, detail = _violations(m)
-    rows = [
-        ("samples", str(m.get("steps", "-")), False),
-        ("termination", str(m.get("termination", "-")), not m.get("completed", True)),
-        ("max |roll| (deg)", f"{m.get('max_abs_roll_deg', float('nan')):.2f}", False),
-        ("mean surge u (m/s)", f"{m.get('mean_u_mps', float('nan')):.3f}", False),
-        ("distance sailed (m)", f"{m.get('distance_m', float('nan')):.1f}", False),
-        ("constraint violations (samples)", f"{total} ({detail})", total > 0),
-        ("no-go violations (samples)", str(m.get("nogo_violations", "-")), False),
-        ("solver failures", str(m.get("solver_failures", "-")), m.get("solver_failures", 0) > 0),
-        ("wall time (s)", f"{m.get('wall_time_s', float('nan')):.2f}", False),
-    ]
-    if "solve_time_median_s" in m:
-        rows.append(
-            (
-                "solve time median / p95 / max (ms)",
-                " / ".join(
-                    f"{1e3 * m[k]:.1f}"
-                    for k in ("solve_time_median_s", "solve_time_p95_s", "solve_time_max_s")
-                ),
-                False,
-            )
-        )
-    if "closed_loop_cost" in m:
-        rows.append(("closed-loop cost", f"{m['closed_loop_cost']:.4g}", False))
-    return rows
-
-
-def key_metrics_table(metrics: dict[str, dict]) -> str:
-    """HTML table of the key metrics, one column per run (controller)."""
-    names = list(metrics)
-    per = {n: {label: (text, bad) for label, text, bad in _key_rows(metrics[n])} for n in names}
-    labels = list(dict.fromkeys(label for n in names for label in per[n]))
-    head = "<th>metric</th>" + "".join(f"<th>{_esc(n)}</th>" for n in names)
-    out = [f"<table><thead><tr>{head}</tr></thead><tbody>"]
-    for label in labels:
-        tds = ""
-        for n in names:
-            text, bad = per[n].get(label, ("-", False))
-            tds += f'<td class="bad">{_esc(text)}</td>' if bad else f"<td>{_esc(text)}</td>"
-        out.append(f"<tr><td>{_esc(label)}</td>{tds}</tr>")
-    out.append("</tbody></table>")
-    return "".join(out)
-
-
 def _figure(path: Path, prefix: str = "") -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
-    caption = _CAPTIONS.get(path.name, path.stem.replace("_", " "))
+    caption = _CAPTIONS.get(path.stem, path.stem.replace("_", " "))
     label = f"{prefix}{path.name}"
+    mime = _MIME[FigureFormat(path.suffix[1:])]
     return (
-        f'<figure><img src="data:image/png;base64,{data}" alt="{_esc(label)}">'
-        f"<figcaption><code>{_esc(label)}</code>: {_esc(caption)}</figcaption></figure>"
+        f'<figure><img src="data:{mime};base64,{data}" alt="{esc(label)}">'
+        f"<figcaption><code>{esc(label)}</code>: {esc(caption)}</figcaption></figure>"
     )
 
 
-def _figures(folder: Path, prefix: str = "") -> str:
+def _figures(folder: Path, prefix: str = "", fmt: FigureFormat | None = None) -> str:
+    """The figures of ``folder`` in format ``fmt``; for ``None`` every figure, as PNG when
+    there is one and as SVG otherwise."""
+    formats = [fmt] if fmt is not None else list(FigureFormat)
+    found: dict[str, Path] = {}
+    for f in formats:
+        for p in folder.glob(f"*.{f.value}"):
+            found.setdefault(p.stem, p)
     order = list(_CAPTIONS)
     paths = sorted(
-        folder.glob("*.png"),
-        key=lambda p: (order.index(p.name) if p.name in order else len(order), p.name),
+        found.values(),
+        key=lambda p: (order.index(p.stem) if p.stem in order else len(order), p.name),
     )
     return "\n".join(_figure(p, prefix) for p in paths)
 
@@ -214,9 +104,9 @@ def _page(title: str, body: list[str], versions: dict) -> str:
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         '<meta name="viewport" content="width=device-width, initial-scale=1">'
         '<link rel="icon" href="data:,">'
-        f"<title>{_esc(title)}</title><style>{_CSS}</style></head><body>\n"
+        f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>\n"
         + "\n".join(body)
-        + f'\n<p class="desc">Generated by sailnmpc report. Versions: {_esc(ver)}.</p>'
+        + f'\n<p class="desc">Generated by sailnmpc report. Versions: {esc(ver)}.</p>'
         + "\n</body></html>\n"
     )
 
@@ -225,8 +115,8 @@ def _header(scenario: dict, kind: str) -> list[str]:
     meta = scenario.get("scenario", {})
     name = meta.get("name", "?")
     return [
-        f"<h1>{_esc(name)} &mdash; {_esc(kind)}</h1>",
-        f'<p class="desc">{_esc(meta.get("description", ""))}</p>',
+        f"<h1>{esc(name)} &mdash; {esc(kind)}</h1>",
+        f'<p class="desc">{esc(meta.get("description", ""))}</p>',
     ]
 
 
@@ -237,63 +127,91 @@ def outcome_html(summary: dict, label: str = "") -> list[str]:
     out = []
     if not m.get("completed", True):
         out.append(
-            f'<p class="banner">{_esc(label)}The run ended early: '
-            f"{_esc(m.get('termination', 'did not complete'))}; the metrics and figures cover "
+            f'<p class="banner">{esc(label)}The run ended early: '
+            f"{esc(m.get('termination', 'did not complete'))}; the metrics and figures cover "
             "the run up to that moment.</p>"
         )
     warnings = summary.get("warnings") or []
     if warnings:
-        items = "".join(f"<li>{_esc(label)}{_esc(w)}</li>" for w in warnings)
+        items = "".join(f"<li>{esc(label)}{esc(w)}</li>" for w in warnings)
         out.append(f'<ul class="warn">{items}</ul>')
     return out
 
 
-def run_report_html(run_dir: Path) -> str:
-    """The report page of a run folder (``summary.json`` + figures)."""
+def _window_note(window: tuple[float, float] | None) -> list[str]:
+    if window is None:
+        return []
+    return [
+        f'<p class="warn">Figures: t = {window[0]:g}-{window[1]:g} s only (every sample); '
+        "the metrics and tables are of the whole run.</p>"
+    ]
+
+
+def run_report_html(
+    run_dir: Path,
+    figs: Path | None = None,
+    fmt: FigureFormat | None = None,
+    window: tuple[float, float] | None = None,
+) -> str:
+    """The report page of a run folder (``summary.json`` + figures of folder ``figs``,
+    default ``run_dir``, in format ``fmt``, drawn over ``window``)."""
     summary = _load_json(run_dir / "summary.json")
     scen, m = summary.get("scenario", {}), summary.get("metrics", {})
     paper = scen.get("paper") or {}
     ctrl = (scen.get("controller") or {}).get("kind", "run")
-    body = _header(scen, f"{ctrl} run") + outcome_html(summary)
+    body = _header(scen, f"{ctrl} run") + _window_note(window) + outcome_html(summary)
     body += ["<h2>Key metrics</h2>", key_metrics_table({ctrl: m})]
     tab = tables.run_tables(m, paper)
     if "steady" in m:
         tab = "\n\n".join(t for t in (tables.table3({ctrl: m}, paper), tab) if t)
     if tab:
         body += ["<h2>Tables (ours beside the paper)</h2>", text_tables_to_html(tab)]
-    figs = _figures(run_dir)
-    if figs:
-        body += ["<h2>Figures</h2>", figs]
+    fig_html = _figures(figs or run_dir, fmt=fmt)
+    if fig_html:
+        body += ["<h2>Figures</h2>", fig_html]
     body += ["<h2>Scenario (expanded)</h2>", scenario_table(scen)]
     return _page(scen.get("scenario", {}).get("name", "run"), body, summary.get("versions", {}))
 
 
-def compare_report_html(run_dir: Path) -> str:
-    """The report page of a compare folder (``compare.json``, ``compare.png``, sub-folders)."""
+def _compare_subs(run_dir: Path, metrics: dict) -> dict[str, Path]:
+    return {n: run_dir / n for n in metrics if (run_dir / n / "summary.json").is_file()}
+
+
+def compare_report_html(
+    run_dir: Path,
+    figs: Path | None = None,
+    fmt: FigureFormat | None = None,
+    window: tuple[float, float] | None = None,
+) -> str:
+    """The report page of a compare folder (``compare.json``, ``compare.*``, sub-folders);
+    the figures from folder ``figs`` (default ``run_dir``) as in :func:`run_report_html`."""
     metrics = _load_json(run_dir / "compare.json")
     if not metrics:
         raise ReportError(f"{run_dir / 'compare.json'}: no controllers in the file")
-    subs = {n: run_dir / n for n in metrics if (run_dir / n / "summary.json").is_file()}
+    subs = _compare_subs(run_dir, metrics)
+    figs = figs or run_dir
     summaries = {n: _load_json(p / "summary.json") for n, p in subs.items()}
     first = next(iter(summaries.values()), {})
     scen = dict(first.get("scenario", {}))
     paper = scen.get("paper") or {}
-    body = _header(scen, "controllers compared")
+    body = _header(scen, "controllers compared") + _window_note(window)
     for name, sub_summary in summaries.items():
         body += outcome_html(sub_summary, f"{name}: ")
     body += ["<h2>Key metrics</h2>", key_metrics_table(metrics)]
     if all("steady" in mm for mm in metrics.values()):
         body += ["<h2>Table 3 (ours beside the paper)</h2>"]
         body.append(text_tables_to_html(tables.table3(metrics, paper)))
-    if (run_dir / "compare.png").is_file():
-        body += ["<h2>Comparison</h2>", _figure(run_dir / "compare.png")]
-    for name, sub in subs.items():
+    compare_figs = [p for p in (figs / f"compare.{f.value}" for f in FigureFormat) if p.is_file()]
+    compare_figs = [p for p in compare_figs if fmt is None or p.suffix == f".{fmt.value}"]
+    if compare_figs:
+        body += ["<h2>Comparison</h2>", _figure(compare_figs[0])]
+    for name in subs:
         ctrl = summaries[name].get("scenario", {}).get("controller")
-        body.append(f"<h2>{_esc(name)}</h2>")
+        body.append(f"<h2>{esc(name)}</h2>")
         tab = tables.run_tables(metrics[name], paper)
         if tab:
             body.append(text_tables_to_html(tab))
-        body.append(_figures(sub, prefix=f"{name}/"))
+        body.append(_figures(figs / name, prefix=f"{name}/", fmt=fmt))
         if ctrl:
             body.append(scenario_table({"controller": ctrl}))
     scen.pop("controller", None)
@@ -313,7 +231,11 @@ def _atomic_write_text(path: Path, text: str) -> None:
             os.unlink(tmp)
 
 
-def write_report(run_dir: Path) -> Path:
+def write_report(
+    run_dir: Path,
+    window: tuple[float, float] | None = None,
+    fmt: FigureFormat | None = None,
+) -> Path:
     """Write ``run_dir/report.html`` for a run folder or a compare folder.
 
     Parameters
@@ -321,6 +243,12 @@ def write_report(run_dir: Path) -> Path:
     run_dir : Path
         A folder written by ``sailnmpc run`` (``summary.json``) or ``sailnmpc compare``
         (``compare.json`` and one sub-folder per controller).
+    window : tuple of float, optional
+        ``(t0, t1)`` in s: the figures are redrawn from the logs over this window only (every
+        sample), into sub-folder ``window-T0-T1s`` with its own ``report.html``.
+    fmt : FigureFormat, optional
+        Redraw the figures in this format from the logs and embed them; ``None`` embeds the
+        figures already in the folder (PNG, or SVG where there is no PNG).
 
     Returns
     -------
@@ -331,17 +259,31 @@ def write_report(run_dir: Path) -> Path:
     ------
     ReportError
         If the folder has neither ``summary.json`` nor ``compare.json`` (one-line message).
+    ScenarioError
+        If the figures are to be redrawn and a log is missing, or the window is empty.
     """
     run_dir = Path(run_dir)
-    if (run_dir / "summary.json").is_file():
-        text = run_report_html(run_dir)
-    elif (run_dir / "compare.json").is_file():
-        text = compare_report_html(run_dir)
-    else:
+    is_run = (run_dir / "summary.json").is_file()
+    if not is_run and not (run_dir / "compare.json").is_file():
         raise ReportError(
             f"{run_dir}: not a run or compare folder (no summary.json or compare.json)"
         )
-    out = run_dir / "report.html"
+    target = run_dir
+    if window is not None or fmt is not None:
+        from sailnmpc.analysis import figures  # matplotlib only when figures are redrawn
+
+        fmt = fmt or FigureFormat.PNG
+        compared = None if is_run else _load_json(run_dir / "compare.json")
+        subs = None if compared is None else list(_compare_subs(run_dir, compared))
+        if window is not None:
+            target = run_dir / figures.window_folder(window)
+        try:
+            figures.redraw(run_dir, target, fmt, window, subs)
+        except OSError as err:
+            raise OutputError(f"{target}: cannot write: {err.strerror or err}") from None
+    page = run_report_html if is_run else compare_report_html
+    text = page(run_dir, target, fmt, window)
+    out = target / "report.html"
     try:
         _atomic_write_text(out, text)
     except OSError as err:

@@ -114,16 +114,45 @@ def table9(metrics: dict, paper: dict) -> str:
             prow.append("-")
             body.append(prow)
     text = "Table 9 (trajectory tracking errors, absolute values)\n" + _grid(header, body)
-    settled = [
-        f"  leg {i + 1} after its first {leg['settle_s']:g} s: mean |x_e| "
-        f"{leg['x_e_settled_mean_m']:.2f} m, max {leg['x_e_settled_max_m']:.2f} m, "
-        f"speed made good {leg['made_good_mps']:.3f} m/s (reference {leg['reference_mps']:.2f})"
-        for i, leg in enumerate(metrics.get("legs", []))
-        if "made_good_mps" in leg
+    notes = table9_settled(metrics)
+    return text + "\n\n" + notes if notes else text
+
+
+def table9_settled(metrics: dict) -> str:
+    """Table 9's notes as a table of their own: each leg after its first ``settle_s``
+    seconds (mean and max |x_e| in m, speed made good and the reference speed in m/s);
+    "" when the metrics have no settled figures."""
+    header = [
+        "leg",
+        "after (s)",
+        "mean |x_e| (m)",
+        "max |x_e| (m)",
+        "made good (m/s)",
+        "reference (m/s)",
     ]
-    if settled:
-        text += "\n" + "\n".join(settled)
-    return text
+    body = []
+    start = 0.0
+    for leg in metrics.get("legs", []):
+        label = f"{start:.0f}-{leg['t_end_s']:.0f} s"
+        start = leg["t_end_s"]
+        if "made_good_mps" not in leg:
+            continue
+        body.append(
+            [
+                label,
+                f"{leg['settle_s']:g}",
+                _fmt(leg["x_e_settled_mean_m"]),
+                _fmt(leg["x_e_settled_max_m"]),
+                f"{leg['made_good_mps']:.3f}",
+                _fmt(leg["reference_mps"]),
+            ]
+        )
+    if not body:
+        return ""
+    settle = sorted({row[1] for row in body})
+    after = f"{settle[0]} s" if len(settle) == 1 else "'after' seconds"
+    title = f"Table 9 notes: each leg after its first {after} (the settled part)"
+    return title + "\n" + _grid(header, body)
 
 
 def run_tables(metrics: dict, paper: dict) -> str:

@@ -1,0 +1,121 @@
+"""The figure files of a run or compare folder: written by ``sailnmpc run`` / ``compare``,
+redrawn from ``timeseries.csv`` by ``sailnmpc report DIR --window T0:T1 --format svg``.
+
+A run folder gets ``states``, ``track`` (with the close-up windows marked), ``errors``
+(trajectory runs) and ``closeup-tack`` / ``closeup-corner`` (see
+:mod:`sailnmpc.analysis.closeup`); a window draws ``states``, ``track`` and ``errors`` over
+that window only (at full resolution up to :data:`~sailnmpc.analysis.plots.MAX_FULL_POINTS`
+samples).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from sailnmpc.analysis import closeup, plots
+from sailnmpc.analysis.formats import FigureFormat
+from sailnmpc.scenarios.schema import ScenarioError
+from sailnmpc.sim.log import Result
+
+
+def parse_window(text: str) -> tuple[float, float]:
+    """``"T0:T1"`` (s) as ``(t0, t1)``; raises a one-line ScenarioError naming ``--window``."""
+    parts = text.split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        t0, t1 = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ScenarioError(
+            f"--window: expected T0:T1 in seconds, e.g. 100:160 (got {text!r})"
+        ) from None
+    if not (math.isfinite(t0) and math.isfinite(t1) and 0.0 <= t0 < t1):
+        raise ScenarioError(f"--window: expected 0 <= T0 < T1, both finite (got {text!r})")
+    return t0, t1
+
+
+def window_folder(window: tuple[float, float]) -> str:
+    """The sub-folder name of a window's figures and report, e.g. ``window-100-160s``."""
+    return f"window-{window[0]:g}-{window[1]:g}s"
+
+
+def write_run_figures(
+    result: Result,
+    out: Path,
+    spec: closeup.FigureSpec,
+    fmt: FigureFormat = FigureFormat.PNG,
+    window: tuple[float, float] | None = None,
+) -> list[Path]:
+    """Draw the figures of one run into folder ``out``; returns the files written.
+
+    Raises
+    ------
+    ValueError
+        If ``window`` holds no sample of the run.
+    """
+    ext = FigureFormat(fmt).value
+    written = [
+        plots.states_figure(
+            result, out / f"states.{ext}", spec.title, window, spec.rate_limits_radps
+        )
+    ]
+    closeups = {} if window is not None else closeup.choose_closeups(result, spec)
+    marks = {f"{name} close-up": win for name, win in closeups.items()}
+    written.append(
+        plots.track_figure(result, out / f"track.{ext}", spec.corridor_m, spec.title, window, marks)
+    )
+    if spec.corridor_m is not None:
+        written.append(
+            plots.tracking_errors_figure(result, out / f"errors.{ext}", spec.corridor_m, window)
+        )
+    for name, win in closeups.items():
+        path = out / f"closeup-{name}.{ext}"
+        written.append(closeup.closeup_figure(result, path, win, spec, name))
+    return written
+
+
+def _read(run_dir: Path) -> tuple[Result, dict]:
+    csv, summary = run_dir / "timeseries.csv", run_dir / "summary.json"
+    for path in (csv, summary):
+        if not path.is_file():
+            raise ScenarioError(f"{path}: no such file (the figures are drawn from it)")
+    try:
+        return Result.from_csv(csv), json.loads(summary.read_text(encoding="utf-8"))
+    except (OSError, ValueError, IndexError, KeyError) as err:
+        raise ScenarioError(f"{run_dir}: cannot read the run: {err}".splitlines()[0]) from None
+
+
+def redraw(
+    run_dir: Path,
+    target: Path,
+    fmt: FigureFormat,
+    window: tuple[float, float] | None,
+    subs: list[str] | None = None,
+) -> None:
+    """Redraw the figures of a run folder (``subs`` None) or of a compare folder's
+    sub-folders ``subs`` (and ``compare.*``) from their logs into ``target``.
+
+    Raises
+    ------
+    ScenarioError
+        A log or summary is missing or unreadable, or ``window`` holds no sample (one line).
+    """
+    target.mkdir(exist_ok=True)
+    names = [""] if subs is None else subs
+    results = {}
+    try:
+        for name in names:
+            result, summary = _read(run_dir / name)
+            spec = closeup.FigureSpec.from_scenario(summary.get("scenario", {}))
+            (target / name).mkdir(exist_ok=True)
+            write_run_figures(result, target / name, spec, fmt, window)
+            results[name] = result
+        if subs is not None and results:
+            title = spec.title
+            plots.compare_figure(results, target / f"compare.{fmt}", title, window)
+    except ValueError as err:
+        if isinstance(err, ScenarioError):
+            raise
+        raise ScenarioError(f"--window: {err}") from None
