@@ -112,11 +112,13 @@ def choose_closeups(
 ) -> dict[str, tuple[float, float]]:
     """The close-up windows ``{"tack": (t0, t1), "corner": (t0, t1)}`` (s) of a run.
 
-    A key is left out when the run has no tack (no corner) to show. The tack window is
-    centred on its tack; the corner window starts a quarter of ``width_s`` before the corner.
+    A key is left out when the run has no tack (no corner) to show, and both when the run
+    lasts at most ``2 * width_s`` (its whole-run figures then show every sample of little
+    more than a close-up). The tack window is centred on its tack; the corner window starts
+    a quarter of ``width_s`` before the corner.
     """
     t = result.t_s
-    if len(t) < 2:
+    if len(t) < 2 or t[-1] - t[0] <= 2.0 * width_s:
         return {}
     err = _error(result)
     settled = settled_mask(t, spec.corner_times_s, spec.settle_s)

@@ -102,20 +102,19 @@ def redraw(
     ScenarioError
         A log or summary is missing or unreadable, or ``window`` holds no sample (one line).
     """
-    target.mkdir(exist_ok=True)
     names = [""] if subs is None else subs
-    results = {}
+    runs = {name: _read(run_dir / name) for name in names}
     try:
-        for name in names:
-            result, summary = _read(run_dir / name)
-            spec = closeup.FigureSpec.from_scenario(summary.get("scenario", {}))
-            (target / name).mkdir(exist_ok=True)
-            write_run_figures(result, target / name, spec, fmt, window)
-            results[name] = result
-        if subs is not None and results:
-            title = spec.title
-            plots.compare_figure(results, target / f"compare.{fmt}", title, window)
+        for result, _ in runs.values():
+            plots.window_slice(result.t_s, window)
     except ValueError as err:
-        if isinstance(err, ScenarioError):
-            raise
         raise ScenarioError(f"--window: {err}") from None
+    target.mkdir(exist_ok=True)  # only now: bad input writes nothing
+    spec = closeup.FigureSpec()
+    for name, (result, summary) in runs.items():
+        spec = closeup.FigureSpec.from_scenario(summary.get("scenario", {}))
+        (target / name).mkdir(exist_ok=True)
+        write_run_figures(result, target / name, spec, fmt, window)
+    if subs is not None:
+        results = {name: result for name, (result, _) in runs.items()}
+        plots.compare_figure(results, target / f"compare.{fmt}", spec.title, window)
