@@ -12,7 +12,7 @@ import pytest
 from matplotlib.collections import PolyCollection
 
 from sailnmpc.analysis import closeup, plots
-from sailnmpc.analysis.figures import parse_window
+from sailnmpc.analysis.formats import parse_window
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.log import COLUMN_NAMES, Result
 

@@ -46,15 +46,11 @@ def add_format_argument(sp: argparse.ArgumentParser, default: str | None = "png"
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the self-contained HTML report of ``args.dir``."""
-    from sailnmpc.analysis.formats import FigureFormat
+    from sailnmpc.analysis.formats import FigureFormat, parse_window
     from sailnmpc.analysis.report import write_report
     from sailnmpc.sim.outputs import folder_lock
 
-    window = None
-    if args.window is not None:
-        from sailnmpc.analysis.figures import parse_window
-
-        window = parse_window(args.window)
+    window = None if args.window is None else parse_window(args.window)
     fmt = None if args.format is None else FigureFormat(args.format)
     folder = Path(args.dir)
     lock = folder_lock(folder) if folder.is_dir() else contextlib.nullcontext()
