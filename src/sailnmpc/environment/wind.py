@@ -77,6 +77,11 @@ class PaperVariableWind:
         self.direction_noise_rad = direction_noise_rad
         self._blocks: dict[int, np.ndarray] = {}
 
+    def reseed(self, seed: int) -> None:
+        """Draw the noise from ``seed`` from now on (the same as a new model with it)."""
+        self.seed = int(seed)
+        self._blocks.clear()
+
     def _noise(self, k: int) -> tuple[float, float]:
         block, offset = divmod(k, self._BLOCK)
         draws = self._blocks.get(block)

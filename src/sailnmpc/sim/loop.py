@@ -1,4 +1,10 @@
-"""The one place that orders a control sample: wind -> reference -> controller -> plant -> log."""
+"""The one place that orders a control sample: wind -> reference -> controller -> plant -> log.
+
+:class:`Episode` advances a run sample by sample (the wind and reference of a sample, then the
+plant over it, then the checks that end a run early); :func:`simulate` closes the loop with
+the scenario's controller, and the Gymnasium environments (:mod:`sailnmpc.envs`) with an
+agent's action, so both see the same sequence.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Controller, ReferenceSource
+from sailnmpc.core.types import Command, Controller, Reference, ReferenceSource, WindSample
 from sailnmpc.environment.wind import WindModel
 from sailnmpc.model.plant import Plant
 from sailnmpc.sim.log import Log, Outcome, Result
@@ -36,46 +42,100 @@ class Setup:
         return int(round(self.duration_s / self.sample_time_s))
 
 
+class Episode:
+    """One run of a :class:`Setup` advanced one control sample at a time.
+
+    After :meth:`reset` (and after each :meth:`advance` that did not end the run) ``state``
+    is the 10-entry state at ``t = k T`` and ``wind`` / ``ref`` are that sample's
+    ``wind.at(t)`` and ``reference(t, state, wind)``. :meth:`advance` clips the commanded
+    rates (rad/s) with the plant's limits (``rates`` keeps them), records the sample into
+    ``log`` if one is given, integrates the plant over the sample and checks the new state:
+    non-finite (:attr:`Outcome.DIVERGED`) or ``|roll| > plant.capsize_rad``
+    (:attr:`Outcome.CAPSIZED`) ends the run (``outcome``, ``termination``); ``done`` is also
+    true after the last of ``setup.steps`` samples. The next sample's wind and reference are
+    read only when the run goes on.
+    """
+
+    def __init__(self, setup: Setup, log: Log | None = None) -> None:
+        self.setup = setup
+        self.log = log
+        self.steps = setup.steps
+        self._dt = setup.sample_time_s
+        self._capsize_rad = setup.plant.config.capsize_rad
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the initial state at ``t = 0`` (the reference source is reset)."""
+        self.k = 0
+        self.state = np.array(self.setup.initial_state, dtype=float)
+        self.rates = np.zeros(2)
+        self.outcome = Outcome.COMPLETED
+        self.termination = "completed"
+        self.done = self.steps <= 0
+        self.setup.reference.reset()
+        self._sense()
+
+    @property
+    def t(self) -> float:
+        """Time of the current sample (s), ``k T``."""
+        return self.k * self._dt
+
+    def _sense(self) -> None:
+        t = self.k * self._dt
+        self.wind: WindSample = self.setup.wind.at(t)
+        self.ref: Reference = self.setup.reference(t, self.state, self.wind)
+
+    def advance(self, rates_radps: np.ndarray, cmd: Command | None = None) -> None:
+        """Apply ``rates_radps`` ``[omega_s, omega_r]`` over the current sample (``cmd``:
+        the controller's diagnostics for the log; default a plain command of the rates)."""
+        plant, x, t = self.setup.plant, self.state, self.k * self._dt
+        rates = plant.limit_rates(x, rates_radps)
+        self.rates = rates
+        if self.log is not None:
+            self.log.record(self.k, t, x, rates, self.ref, self.wind, cmd or Command(rates))
+        x = plant.step_limited(x, rates, self.wind)
+        self.state = x
+        self.k += 1
+        if not np.isfinite(x).all():
+            self.outcome = Outcome.DIVERGED
+            self.termination = f"diverged: non-finite state at t = {t + self._dt:.1f} s"
+        elif abs(x[S.PHI]) > self._capsize_rad:
+            self.outcome = Outcome.CAPSIZED
+            self.termination = (
+                f"capsized at t = {t + self._dt:.1f} s: |roll| "
+                f"{math.degrees(abs(x[S.PHI])):.1f} deg"
+                f" > {math.degrees(self._capsize_rad):g} deg (plant.capsize_deg)"
+            )
+        self.done = self.outcome is not Outcome.COMPLETED or self.k >= self.steps
+        if not self.done:
+            self._sense()
+
+
 def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -> Result:
     """Run the closed loop for ``setup.duration_s`` seconds.
 
     At each sample ``k`` (``t = k T``): ``wind.at(t)``, ``reference(t, x, wind)``,
     ``controller(t, x, ref, wind)``, then the plant integrates one sample with the limited
-    rates, and the log records row ``k``. The run ends early when the new state is
-    non-finite (:attr:`Outcome.DIVERGED`) or its roll exceeds the plant's ``capsize_rad``
-    (:attr:`Outcome.CAPSIZED`); ``Result.outcome`` says which and ``Result.termination``
-    gives the reason in words. ``progress(k, log)`` is called after each sample if given.
+    rates, and the log records row ``k`` (:class:`Episode`). The run ends early when the new
+    state is non-finite (:attr:`Outcome.DIVERGED`) or its roll exceeds the plant's
+    ``capsize_rad`` (:attr:`Outcome.CAPSIZED`); ``Result.outcome`` says which and
+    ``Result.termination`` gives the reason in words. ``progress(k, log)`` is called after
+    each sample if given.
     """
-    plant = setup.plant
-    dt = setup.sample_time_s
-    n = setup.steps
-    capsize_rad = plant.config.capsize_rad
-    log = Log(n)
-    x = np.array(setup.initial_state, dtype=float)
-    setup.reference.reset()
+    log = Log(setup.steps)
+    episode = Episode(setup, log)
     setup.controller.reset()
-    outcome, termination = Outcome.COMPLETED, "completed"
     start = time.perf_counter()
-    for k in range(n):
-        t = k * dt
-        wind = setup.wind.at(t)
-        ref = setup.reference(t, x, wind)
-        cmd = setup.controller(t, x, ref, wind)
-        rates = plant.limit_rates(x, cmd.rates_radps)
-        log.record(k, t, x, rates, ref, wind, cmd)
-        x = plant.step(x, rates, wind)
+    while not episode.done:
+        k = episode.k
+        cmd = setup.controller(episode.t, episode.state, episode.ref, episode.wind)
+        episode.advance(cmd.rates_radps, cmd)
         if progress is not None:
             progress(k, log)
-        if not np.isfinite(x).all():
-            outcome = Outcome.DIVERGED
-            termination = f"diverged: non-finite state at t = {t + dt:.1f} s"
-            break
-        if abs(x[S.PHI]) > capsize_rad:
-            outcome = Outcome.CAPSIZED
-            termination = (
-                f"capsized at t = {t + dt:.1f} s: |roll| {math.degrees(abs(x[S.PHI])):.1f} deg"
-                f" > {math.degrees(capsize_rad):g} deg (plant.capsize_deg)"
-            )
-            break
     wall = time.perf_counter() - start
-    return log.result(outcome=outcome, termination=termination, final_state=x, wall_time_s=wall)
+    return log.result(
+        outcome=episode.outcome,
+        termination=episode.termination,
+        final_state=episode.state,
+        wall_time_s=wall,
+    )
