@@ -120,3 +120,21 @@ def test_import_sailnmpc_is_light_and_keeps_the_matplotlib_backend():
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_no_module_outside_envs_imports_gymnasium():
+    """The ``[rl]`` extra stays optional: every module but ``sailnmpc.envs`` imports without
+    Gymnasium (it is blocked in the subprocess), and ``import sailnmpc`` does not load it."""
+    names = sorted(
+        m for m in _graph() if m != "sailnmpc.envs" and not m.startswith("sailnmpc.envs.")
+    )
+    code = (
+        "import sys; sys.modules['gymnasium'] = None; import importlib; "
+        f"[importlib.import_module(m) for m in {names!r}]; "
+        "assert 'gymnasium' not in [m for m, v in sys.modules.items() if v is not None]"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    for path in SRC.rglob("*.py"):
+        if "envs" not in path.relative_to(SRC).parts:
+            assert "gymnasium" not in path.read_text(), path

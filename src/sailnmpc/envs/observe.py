@@ -34,11 +34,13 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
+from gymnasium import spaces
 
 from sailnmpc.control.nmpc.problem import NmpcProblem
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
 from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.model.params import Limits
 from sailnmpc.scenarios import schema, sections
 
 
@@ -67,6 +69,19 @@ class Obs(IntEnum):
 
 
 N_OBS = len(Obs)
+
+
+def observation_space(lim: Limits, duration_s: float) -> spaces.Box:
+    """The observation :class:`~gymnasium.spaces.Box`: bounded where the plant bounds the
+    entry (actuator angles, Table 1), the heading error (rad), the wind speed (>= 0) and the
+    time (``[0, duration_s]``); unbounded otherwise (speeds, rates and the position)."""
+    low, high = np.full(N_OBS, -np.inf), np.full(N_OBS, np.inf)
+    low[Obs.DELTA_S], high[Obs.DELTA_S] = -lim.sail_max_rad, lim.sail_max_rad
+    low[Obs.DELTA_R], high[Obs.DELTA_R] = -lim.rudder_max_rad, lim.rudder_max_rad
+    low[Obs.HEADING_ERROR], high[Obs.HEADING_ERROR] = -math.pi, math.pi
+    low[Obs.WIND_SPEED] = 0.0
+    low[Obs.T], high[Obs.T] = 0.0, duration_s
+    return spaces.Box(low, high, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -110,7 +125,9 @@ class Observer:
         self._psi = int(S.PSI)
         self._u = int(S.U)
 
-    def fill(self, out: np.ndarray, state: np.ndarray, ref: Reference, wind: WindSample, t: float) -> None:
+    def fill(
+        self, out: np.ndarray, state: np.ndarray, ref: Reference, wind: WindSample, t: float
+    ) -> None:
         """Write the observation of ``state`` (10-entry), ``ref`` and ``wind`` at ``t`` (s)
         into ``out`` (length :data:`N_OBS`)."""
         out[:N_SIM_STATE] = state

@@ -69,7 +69,9 @@ def nmpc_policy(env: Any) -> ControllerPolicy:
     """The scenario's NMPC (its ``[controller]`` when ``kind = "nmpc"``, else the default
     NMPC) as a policy of ``env``."""
     ctrl = env.unwrapped.scenario.controller
-    return controller_policy(env, ctrl if isinstance(ctrl, schema.NmpcSection) else {"kind": "nmpc"})
+    return controller_policy(
+        env, ctrl if isinstance(ctrl, schema.NmpcSection) else {"kind": "nmpc"}
+    )
 
 
 def pid_policy(env: Any) -> ControllerPolicy:

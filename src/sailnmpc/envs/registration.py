@@ -15,11 +15,14 @@ ENV_IDS: dict[str, Task] = {
 
 def register_envs() -> None:
     """Register :data:`ENV_IDS` (once; later calls do nothing). The episode length is the
-    scenario's ``duration_s`` (the environment truncates itself), so no ``max_episode_steps``."""
+    scenario's ``duration_s`` (the environment truncates itself), so no ``max_episode_steps``;
+    ``gymnasium.make_vec`` builds :class:`~sailnmpc.envs.vector.SailVectorEnv` unless a
+    ``vectorization_mode`` is given."""
     for env_id, task in ENV_IDS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(
                 id=env_id,
                 entry_point="sailnmpc.envs.sail_env:SailEnv",
+                vector_entry_point="sailnmpc.envs.vector:SailVectorEnv",
                 kwargs={"task": task.value},
             )

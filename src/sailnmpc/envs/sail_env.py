@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sailnmpc.core.state import S
-from sailnmpc.envs.observe import N_OBS, CostWeights, Observer
+from sailnmpc.envs.observe import N_OBS, CostWeights, Observer, observation_space
 from sailnmpc.envs.task import Overrides, Task, task_scenario
 from sailnmpc.scenarios import schema
 from sailnmpc.scenarios.build import build_setup, limits
@@ -75,7 +75,7 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"render_mode: expected None or 'rgb_array' (got {render_mode!r})")
         self.task = Task(task)
         self.scenario, self.base_dir = task_scenario(self.task, scenario, overrides, base_dir)
-        self.setup = build_setup(self.scenario, self.base_dir)
+        self.setup = build_setup(self.scenario, self.base_dir, agent_driven=True)
         self._initial = np.array(self.setup.initial_state, dtype=float)
         self.limits = limits(self.scenario.limits)
         self.rate_max = np.array(
@@ -91,9 +91,11 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.episode = Episode(self.setup)
         self.steps = self.episode.steps
         self._scale = self.rate_max if self.normalize_actions else np.ones(2)
-        bound = np.ones(2) if self.normalize_actions else self.rate_max
-        self.action_space = spaces.Box(-bound, bound, dtype=np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(N_OBS,), dtype=np.float64)
+        self._bound = np.ones(2) if self.normalize_actions else self.rate_max
+        self.action_space = spaces.Box(-self._bound, self._bound, dtype=np.float64)
+        self.observation_space = observation_space(
+            self.limits, self.steps * self.setup.sample_time_s
+        )
         self._obs = np.zeros(N_OBS)
         self._action = np.zeros(2)
         self._track = np.zeros((self.steps + 1, 2))
@@ -124,9 +126,18 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self._track[0] = initial[S.X], initial[S.Y]
         return self._observe(), {"t_s": 0.0}
 
-    def step(
-        self, action: np.ndarray
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        reward, terminated, truncated = self.advance(action)
+        ep = self.episode
+        info: dict[str, Any] = {"t_s": ep.t}
+        if ep.done:
+            info["outcome"] = ep.outcome.value
+            info["termination"] = ep.termination
+        return self._observe(), reward, terminated, truncated, info
+
+    def advance(self, action: np.ndarray) -> tuple[float, bool, bool]:
+        """:meth:`step` without the observation and the info: ``(reward, terminated,
+        truncated)`` (:meth:`observe_into` gives the observation; the vector path uses it)."""
         ep = self.episode
         if ep.done:
             raise RuntimeError("step() after the episode ended: call reset()")
@@ -139,19 +150,15 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         x = ep.state
         reward = -self._observer.cost(x, ref, ep.rates)
         terminated = ep.outcome is not Outcome.COMPLETED
-        info: dict[str, Any] = {"t_s": ep.t}
         if terminated:
             left = self.steps - ep.k
             reward -= left * self.weights.stop_cost(ref.u_mps, self._capsize_rad)
             if not math.isfinite(reward):
                 reward = -1e12
-        if ep.done:
-            info["outcome"] = ep.outcome.value
-            info["termination"] = ep.termination
         self._track[ep.k] = x[S.X], x[S.Y]
-        return self._observe(), reward, terminated, ep.done and not terminated, info
+        return reward, terminated, ep.done and not terminated
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         """The boat seen from above as an RGB array (``render_mode="rgb_array"``)."""
         if self.render_mode is None:
             return None
@@ -168,12 +175,15 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:
+        self.observe_into(self._obs)
+        return self._obs.copy()
+
+    def observe_into(self, out: np.ndarray) -> None:
+        """Write the current observation into ``out`` (length ``N_OBS``)."""
         ep = self.episode
-        obs = self._obs
-        self._observer.fill(obs, ep.state, ep.ref, ep.wind, ep.t)
+        self._observer.fill(out, ep.state, ep.ref, ep.wind, ep.t)
         if ep.outcome is Outcome.DIVERGED:  # a non-finite state ends the episode: keep obs finite
-            np.nan_to_num(obs, copy=False, nan=0.0, posinf=1e12, neginf=-1e12)
-        return obs.copy()
+            np.nan_to_num(out, copy=False, nan=0.0, posinf=1e12, neginf=-1e12)
 
     def rates_of(self, action: np.ndarray) -> np.ndarray:
         """The rates (rad/s) an action stands for."""
@@ -182,7 +192,7 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def action_of(self, rates_radps: np.ndarray) -> np.ndarray:
         """The action that stands for rates ``rates_radps`` (rad/s), inside the action space."""
         a = np.asarray(rates_radps, dtype=float) / self._scale
-        return np.clip(a, self.action_space.low, self.action_space.high)
+        return np.clip(a, -self._bound, self._bound)
 
     def episode_result(self) -> Result:
         """The log of the episode so far (``record=True``), as ``sailnmpc run`` keeps it."""

@@ -132,12 +132,14 @@ def build_setup(
     base_dir: Path = Path("."),
     controller_section: Any | None = None,
     controller_boat: BoatParams | None = None,
+    agent_driven: bool = False,
 ) -> Setup:
     """Everything :func:`sailnmpc.sim.loop.simulate` needs, built once.
 
     ``controller_section`` replaces the scenario's ``[controller]`` (used by ``compare``);
     ``controller_boat`` gives the controller a different boat model than the plant
-    (model-mismatch studies).
+    (model-mismatch studies); ``agent_driven`` builds no controller (``Setup.controller``
+    None: an agent acts, :mod:`sailnmpc.envs`).
     """
     boat = boat_params(scen.boat)
     lim = limits(scen.limits)
@@ -156,7 +158,7 @@ def build_setup(
         plant=plant,
         wind=wind,
         reference=reference_source(scen, ctrl_boat, lim, wind),
-        controller=controller(section, scen, ctrl_boat, lim),
+        controller=None if agent_driven else controller(section, scen, ctrl_boat, lim),
         duration_s=scen.scenario.duration_s,
         initial_state=initial_state(scen.initial),
     )

@@ -24,12 +24,15 @@ from sailnmpc.sim.log import Log, Outcome, Result
 
 @dataclass
 class Setup:
-    """Everything one run needs (built from a scenario by :mod:`sailnmpc.scenarios.build`)."""
+    """Everything one run needs (built from a scenario by :mod:`sailnmpc.scenarios.build`).
+
+    ``controller`` is None in the setup of an agent-driven run (:mod:`sailnmpc.envs`): the
+    agent's rates go straight to :meth:`Episode.advance`."""
 
     plant: Plant
     wind: WindModel
     reference: ReferenceSource
-    controller: Controller
+    controller: Controller | None
     duration_s: float
     initial_state: np.ndarray
 
@@ -122,13 +125,16 @@ def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -
     ``Result.termination`` gives the reason in words. ``progress(k, log)`` is called after
     each sample if given.
     """
+    controller = setup.controller
+    if controller is None:
+        raise ValueError("simulate: the setup has no controller (an agent-driven setup)")
     log = Log(setup.steps)
     episode = Episode(setup, log)
-    setup.controller.reset()
+    controller.reset()
     start = time.perf_counter()
     while not episode.done:
         k = episode.k
-        cmd = setup.controller(episode.t, episode.state, episode.ref, episode.wind)
+        cmd = controller(episode.t, episode.state, episode.ref, episode.wind)
         episode.advance(cmd.rates_radps, cmd)
         if progress is not None:
             progress(k, log)
