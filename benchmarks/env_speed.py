@@ -6,10 +6,12 @@ For each environment: the bare environment (``env.unwrapped``) and the one
 ``gymnasium.make`` returns (its order-enforcing and checker wrappers), driven by uniformly
 random actions drawn beforehand from a seeded generator (the environment's own cost) and by
 ``env.action_space.sample()`` at every step (what a naive loop pays); then the vectorised
-path, ``gymnasium.make_vec`` with ``vectorization_mode="sync"`` (one process) and
-``"async"`` (one process per environment), in environment steps per second. Episodes that
-end are reset inside the timed loop. The target of issue 18: at least 20 000 steps/s on one
-core for the single environment.
+path, ``gymnasium.make_vec`` with its default (the registered
+:class:`~sailnmpc.envs.vector.SailVectorEnv`), ``vectorization_mode="sync"`` (Gymnasium's
+``SyncVectorEnv``, one process) and ``"async"`` (one process per environment), in
+environment steps per second. Episodes that end are reset inside the timed loop. Each rate
+is the best of ``--repeat`` measurements (the machine may be shared). The target of
+issue 18: at least 20 000 steps/s on one core for the single environment.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
+from functools import partial
 
 import gymnasium
 import numpy as np
@@ -49,7 +53,11 @@ def env_steps_per_second(env: gymnasium.Env, n: int, sample: bool) -> float:
     return n / (time.perf_counter() - start)
 
 
-def vector_steps_per_second(env_id: str, num_envs: int, mode: str, n: int) -> float:
+def best(repeat: int, measure: Callable[[], float]) -> float:
+    return max(measure() for _ in range(repeat))
+
+
+def vector_steps_per_second(env_id: str, num_envs: int, mode: str | None, n: int) -> float:
     vec = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode=mode)
     vec.reset(seed=0)
     high = vec.single_action_space.high
@@ -67,28 +75,34 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=30000, help="steps per measurement")
     ap.add_argument("--num-envs", type=int, default=8, help="environments of the sync vector")
     ap.add_argument("--async-envs", type=int, default=2, help="processes of the async vector")
+    ap.add_argument("--repeat", type=int, default=3, help="measurements per rate (best kept)")
     args = ap.parse_args()
-    n = args.steps
+    n, r, nv, na = args.steps, args.repeat, args.num_envs, args.async_envs
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {n} steps each")
     for env_id in sorted(sailnmpc.envs.ENV_IDS):
-        env = gymnasium.make(env_id)
-        plant = plant_samples_per_second(env, n)
-        bare = env_steps_per_second(env.unwrapped, n, sample=False)
-        wrapped = env_steps_per_second(env, n, sample=False)
-        sampled = env_steps_per_second(env, n, sample=True)
-        sync = vector_steps_per_second(env_id, args.num_envs, "sync", n // args.num_envs)
-        asyn = vector_steps_per_second(env_id, args.async_envs, "async", n // args.async_envs)
-        print(f"{env_id} (scenario {env.unwrapped.scenario.scenario.name})")
-        print(f"  plant.step alone            {plant:9.0f} samples/s")
-        rows = (
-            ("env, pre-drawn actions", bare),
-            ("make(), pre-drawn actions", wrapped),
-            ("make(), action_space.sample()", sampled),
-            (f"make_vec sync x{args.num_envs}", sync),
-            (f"make_vec async x{args.async_envs}", asyn),
-        )
-        for label, rate in rows:
-            print(f"  {label:<29} {rate:9.0f} steps/s  ({rate / plant:.2f} x plant)")
+        report(env_id, n, r, nv, na)
+
+
+def report(env_id: str, n: int, repeat: int, nv: int, na: int) -> None:
+    """Print the rates of one environment (module docstring)."""
+    env = gymnasium.make(env_id)
+    plant = best(repeat, partial(plant_samples_per_second, env, n))
+    rows = (
+        ("env, pre-drawn actions", partial(env_steps_per_second, env.unwrapped, n, False)),
+        ("make(), pre-drawn actions", partial(env_steps_per_second, env, n, False)),
+        ("make(), action_space.sample()", partial(env_steps_per_second, env, n, True)),
+        (
+            f"make_vec x{nv} (SailVectorEnv)",
+            partial(vector_steps_per_second, env_id, nv, None, n // nv),
+        ),
+        (f"make_vec sync x{nv}", partial(vector_steps_per_second, env_id, nv, "sync", n // nv)),
+        (f"make_vec async x{na}", partial(vector_steps_per_second, env_id, na, "async", n // na)),
+    )
+    print(f"{env_id} (scenario {env.unwrapped.scenario.scenario.name})")
+    print(f"  {'plant.step alone':<31} {plant:9.0f} samples/s")
+    for label, measure in rows:
+        rate = best(repeat, measure)
+        print(f"  {label:<31} {rate:9.0f} steps/s  ({rate / plant:.2f} x plant)")
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ def _number(pattern: str, text: str) -> float:
 
 
 def test_every_example_is_tested() -> None:
-    tested = {"polar.py", "open_loop.py", "custom_scenario.py"}
+    tested = {"polar.py", "open_loop.py", "custom_scenario.py", "policy_vs_nmpc.py"}
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -68,3 +68,15 @@ def test_custom_scenario(tmp_path: Path, out_arg: str | None) -> None:
     for name in ("timeseries.csv", "summary.json", "states.png", "report.html", "animation.gif"):
         assert (folder / name).is_file(), name
     assert f"report: {Path(out_arg or 'out/custom-pid') / 'report.html'}" in out
+
+
+def test_policy_vs_nmpc(tmp_path: Path) -> None:
+    pytest.importorskip("gymnasium")
+    out = _run("policy_vs_nmpc.py", tmp_path, "20")
+    rows = re.findall(r"^\s+(\d)\s+(nmpc|pid|random)\s+(-?\d+\.\d)\s.*\s(\w+)$", out, re.M)
+    assert len(rows) == 6, out
+    returns = {(seed, name): float(ret) for seed, name, ret, _ in rows}
+    for seed in ("1", "2"):  # the NMPC minimises the cost the reward is made of
+        assert returns[seed, "nmpc"] > max(returns[seed, "pid"], returns[seed, "random"])
+    assert all(outcome == "completed" for _, name, _, outcome in rows if name == "nmpc")
+    assert list(tmp_path.iterdir()) == []  # prints only
