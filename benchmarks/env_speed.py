@@ -10,7 +10,8 @@ path, ``gymnasium.make_vec`` with its default (the registered
 :class:`~sailnmpc.envs.vector.SailVectorEnv`), ``vectorization_mode="sync"`` (Gymnasium's
 ``SyncVectorEnv``, one process) and ``"async"`` (one process per environment), in
 environment steps per second. Episodes that end are reset inside the timed loop. Each rate
-is the best of ``--repeat`` measurements (the machine may be shared). The target of
+is the best of ``--repeat`` rounds of all the measurements (interleaved: a shared machine's
+load changes during a run). The target of
 issue 18: at least 20 000 steps/s on one core for the single environment.
 """
 
@@ -53,21 +54,14 @@ def env_steps_per_second(env: gymnasium.Env, n: int, sample: bool) -> float:
     return n / (time.perf_counter() - start)
 
 
-def best(repeat: int, measure: Callable[[], float]) -> float:
-    return max(measure() for _ in range(repeat))
-
-
-def vector_steps_per_second(env_id: str, num_envs: int, mode: str | None, n: int) -> float:
-    vec = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode=mode)
+def vector_steps_per_second(vec: gymnasium.vector.VectorEnv, n: int) -> float:
     vec.reset(seed=0)
     high = vec.single_action_space.high
-    actions = np.random.default_rng(0).uniform(-high, high, size=(n, num_envs, 2))
+    actions = np.random.default_rng(0).uniform(-high, high, size=(n, vec.num_envs, 2))
     start = time.perf_counter()
     for k in range(n):
         vec.step(actions[k])  # sub-environments reset themselves (autoreset)
-    rate = n * num_envs / (time.perf_counter() - start)
-    vec.close()
-    return rate
+    return n * vec.num_envs / (time.perf_counter() - start)
 
 
 def main() -> None:
@@ -84,25 +78,31 @@ def main() -> None:
 
 
 def report(env_id: str, n: int, repeat: int, nv: int, na: int) -> None:
-    """Print the rates of one environment (module docstring)."""
+    """Print the rates of one environment (module docstring): each measurement is taken
+    ``repeat`` times, interleaved with the others, and the best is kept."""
     env = gymnasium.make(env_id)
-    plant = best(repeat, partial(plant_samples_per_second, env, n))
-    rows = (
+    vectors = {
+        mode: gymnasium.make_vec(env_id, num_envs=num, vectorization_mode=mode)
+        for mode, num in ((None, nv), ("sync", nv), ("async", na))
+    }
+    rows: list[tuple[str, Callable[[], float]]] = [
+        ("plant.step alone (samples/s)", partial(plant_samples_per_second, env, n)),
         ("env, pre-drawn actions", partial(env_steps_per_second, env.unwrapped, n, False)),
         ("make(), pre-drawn actions", partial(env_steps_per_second, env, n, False)),
         ("make(), action_space.sample()", partial(env_steps_per_second, env, n, True)),
-        (
-            f"make_vec x{nv} (SailVectorEnv)",
-            partial(vector_steps_per_second, env_id, nv, None, n // nv),
-        ),
-        (f"make_vec sync x{nv}", partial(vector_steps_per_second, env_id, nv, "sync", n // nv)),
-        (f"make_vec async x{na}", partial(vector_steps_per_second, env_id, na, "async", n // na)),
-    )
+    ]
+    for mode, vec in vectors.items():
+        label = f"make_vec {mode or 'default'} x{vec.num_envs} ({type(vec).__name__})"
+        rows.append((label, partial(vector_steps_per_second, vec, n // vec.num_envs)))
+    rates = [0.0] * len(rows)
+    for _ in range(repeat):
+        for i, (_, measure) in enumerate(rows):
+            rates[i] = max(rates[i], measure())
+    for vec in vectors.values():
+        vec.close()
     print(f"{env_id} (scenario {env.unwrapped.scenario.scenario.name})")
-    print(f"  {'plant.step alone':<31} {plant:9.0f} samples/s")
-    for label, measure in rows:
-        rate = best(repeat, measure)
-        print(f"  {label:<31} {rate:9.0f} steps/s  ({rate / plant:.2f} x plant)")
+    for (label, _), rate in zip(rows, rates, strict=True):
+        print(f"  {label:<40} {rate:9.0f} /s  ({rate / rates[0]:.2f} x plant)")
 
 
 if __name__ == "__main__":

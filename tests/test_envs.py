@@ -73,6 +73,23 @@ def test_same_seed_same_episode_for_500_steps(env_id: str) -> None:
     assert not np.array_equal(obs_a, obs_c)  # another seed: another wind and start heading
 
 
+def test_reset_options_fix_the_wind_seed_and_the_start_heading() -> None:
+    env = gymnasium.make(LINE, randomize=True).unwrapped
+    plain = gymnasium.make(LINE).unwrapped  # the scenario's own run: wind seed 1
+    obs, _ = env.reset(seed=5, options={"wind_seed": 1, "heading_deg": 45.0})
+    ref, _ = plain.reset(seed=5)
+    assert obs[Obs.PSI] == pytest.approx(math.radians(45.0)) and ref[Obs.PSI] == 0.0
+    winds = [obs[Obs.WIND_SPEED]], [ref[Obs.WIND_SPEED]]
+    for _ in range(20):
+        winds[0].append(env.step(np.zeros(2))[0][Obs.WIND_SPEED])
+        winds[1].append(plain.step(np.zeros(2))[0][Obs.WIND_SPEED])
+    assert winds[0] == winds[1]  # the wind depends on its seed only
+    obs, _ = env.reset(options={"wind_seed": 2})
+    assert obs[Obs.WIND_SPEED] != winds[0][0]
+    with pytest.raises(ValueError, match="unknown \\['wind'\\]"):
+        env.reset(options={"wind": 3})
+
+
 def test_reward_is_minus_the_nmpc_stage_cost() -> None:
     env = gymnasium.make(LINE).unwrapped
     obs, _ = env.reset(seed=0)

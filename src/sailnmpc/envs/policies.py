@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from sailnmpc.campaign.edit import apply_overrides
 from sailnmpc.core.state import N_SIM_STATE
 from sailnmpc.core.types import Command, Controller, Reference, WindSample
 from sailnmpc.envs.observe import Obs
@@ -56,11 +57,8 @@ def controller_policy(env: Any, section: Any) -> ControllerPolicy:
     """The controller of a ``[controller]`` table (a validated section, or a mapping such as
     ``{"kind": "pid", "kp_heading": 0.8}``) built for ``env``'s scenario, as a policy."""
     scen = env.unwrapped.scenario
-    if isinstance(section, dict):
-        section = schema.parse_scenario(
-            {**scen.model_dump(mode="json", exclude_none=True), "controller": section},
-            scen.scenario.name,
-        ).controller
+    if isinstance(section, dict):  # validated as the scenario's [controller] would be
+        section = apply_overrides(scen, {"controller": section}, scen.scenario.name).controller
     boat, lim = build.boat_params(scen.boat), build.limits(scen.limits)
     return ControllerPolicy(build.controller(section, scen, boat, lim), env)
 

@@ -107,6 +107,9 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         options = options or {}
+        unknown = sorted(set(options) - {"wind_seed", "heading_deg"})
+        if unknown:
+            raise ValueError(f"reset options: unknown {unknown}; known: wind_seed, heading_deg")
         initial = self._initial.copy()
         wind = self.setup.wind
         wind_seed = options.get("wind_seed")
