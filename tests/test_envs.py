@@ -17,6 +17,7 @@ import sailnmpc.envs  # noqa: E402
 from sailnmpc.analysis import tables  # noqa: E402
 from sailnmpc.api import simulate_scenario, summarize  # noqa: E402
 from sailnmpc.core.angles import wrap_angle  # noqa: E402
+from sailnmpc.core.state import S  # noqa: E402
 from sailnmpc.envs.observe import Obs  # noqa: E402
 from sailnmpc.envs.policies import nmpc_policy, pid_policy  # noqa: E402
 from sailnmpc.envs.task import task_scenario  # noqa: E402
@@ -78,7 +79,7 @@ def test_reset_options_fix_the_wind_seed_and_the_start_heading() -> None:
     plain = gymnasium.make(LINE).unwrapped  # the scenario's own run: wind seed 1
     obs, _ = env.reset(seed=5, options={"wind_seed": 1, "heading_deg": 45.0})
     ref, _ = plain.reset(seed=5)
-    assert obs[Obs.PSI] == pytest.approx(math.radians(45.0)) and ref[Obs.PSI] == 0.0
+    assert obs[S.PSI] == pytest.approx(math.radians(45.0)) and ref[S.PSI] == 0.0
     winds = [obs[Obs.WIND_SPEED]], [ref[Obs.WIND_SPEED]]
     for _ in range(20):
         winds[0].append(env.step(np.zeros(2))[0][Obs.WIND_SPEED])
@@ -86,6 +87,8 @@ def test_reset_options_fix_the_wind_seed_and_the_start_heading() -> None:
     assert winds[0] == winds[1]  # the wind depends on its seed only
     obs, _ = env.reset(options={"wind_seed": 2})
     assert obs[Obs.WIND_SPEED] != winds[0][0]
+    plain.reset(options={"wind_seed": 2})
+    assert plain.reset()[0][Obs.WIND_SPEED] == winds[1][0]  # back to the scenario's seed
     with pytest.raises(ValueError, match="unknown \\['wind'\\]"):
         env.reset(options={"wind": 3})
 
@@ -99,7 +102,7 @@ def test_reward_is_minus_the_nmpc_stage_cost() -> None:
     for _ in range(50):
         action = rng.uniform(-0.2, 0.2, 2)
         nxt, reward, *_ = env.step(action)
-        x = nxt[[Obs.U, Obs.V, Obs.P, Obs.R, Obs.PHI, Obs.PSI, Obs.DELTA_S, Obs.DELTA_R]]
+        x = nxt[[S.U, S.V, S.P, S.R, S.PHI, S.PSI, S.DS, S.DR]]
         err = x - np.array([obs[Obs.U_D], 0, 0, 0, 0, obs[Obs.PSI_D], 0, 0])
         err[5] = wrap_angle(err[5])
         rates = np.clip(action, -math.radians(10.0), math.radians(10.0))

@@ -1,6 +1,7 @@
 """Observation and reward of the environments, from the state of :class:`sailnmpc.sim.loop.Episode`.
 
-Observation (``float64``, :class:`Obs` gives the index of each entry)::
+Observation (``float64``; :class:`~sailnmpc.core.state.S` indexes the state, :class:`Obs`
+the rest)::
 
     0-9   u, v (m/s), p, r (rad/s), phi, psi (rad), x, y (m, north / east),
           delta_s, delta_r (rad)          the 10-entry simulation state (core.state.S)
@@ -45,30 +46,21 @@ from sailnmpc.scenarios import schema, sections
 
 
 class Obs(IntEnum):
-    """Indices of the observation vector (units in the module docstring)."""
+    """Indices of the observation entries after the state (units in the module docstring);
+    entries 0-9 are the simulation state, indexed by :class:`sailnmpc.core.state.S`."""
 
-    U = 0
-    V = 1
-    P = 2
-    R = 3
-    PHI = 4
-    PSI = 5
-    X = 6
-    Y = 7
-    DELTA_S = 8
-    DELTA_R = 9
-    U_D = 10
-    PSI_D = 11
-    SPEED_ERROR = 12
-    HEADING_ERROR = 13
-    X_E = 14
-    Y_E = 15
-    WIND_SPEED = 16
-    WIND_FROM = 17
-    T = 18
+    U_D = N_SIM_STATE
+    PSI_D = N_SIM_STATE + 1
+    SPEED_ERROR = N_SIM_STATE + 2
+    HEADING_ERROR = N_SIM_STATE + 3
+    X_E = N_SIM_STATE + 4
+    Y_E = N_SIM_STATE + 5
+    WIND_SPEED = N_SIM_STATE + 6
+    WIND_FROM = N_SIM_STATE + 7
+    T = N_SIM_STATE + 8
 
 
-N_OBS = len(Obs)
+N_OBS = N_SIM_STATE + len(Obs)
 
 
 def observation_space(lim: Limits, duration_s: float) -> spaces.Box:
@@ -76,8 +68,8 @@ def observation_space(lim: Limits, duration_s: float) -> spaces.Box:
     entry (actuator angles, Table 1), the heading error (rad), the wind speed (>= 0) and the
     time (``[0, duration_s]``); unbounded otherwise (speeds, rates and the position)."""
     low, high = np.full(N_OBS, -np.inf), np.full(N_OBS, np.inf)
-    low[Obs.DELTA_S], high[Obs.DELTA_S] = -lim.sail_max_rad, lim.sail_max_rad
-    low[Obs.DELTA_R], high[Obs.DELTA_R] = -lim.rudder_max_rad, lim.rudder_max_rad
+    low[S.DS], high[S.DS] = -lim.sail_max_rad, lim.sail_max_rad
+    low[S.DR], high[S.DR] = -lim.rudder_max_rad, lim.rudder_max_rad
     low[Obs.HEADING_ERROR], high[Obs.HEADING_ERROR] = -math.pi, math.pi
     low[Obs.WIND_SPEED] = 0.0
     low[Obs.T], high[Obs.T] = 0.0, duration_s

@@ -77,6 +77,7 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.scenario, self.base_dir = task_scenario(self.task, scenario, overrides, base_dir)
         self.setup = build_setup(self.scenario, self.base_dir, agent_driven=True)
         self._initial = np.array(self.setup.initial_state, dtype=float)
+        self._wind_seed = getattr(self.setup.wind, "seed", 0)
         self.limits = limits(self.scenario.limits)
         self.rate_max = np.array(
             [self.limits.sail_rate_max_radps, self.limits.rudder_rate_max_radps]
@@ -119,8 +120,8 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             draw_heading = float(self.np_random.uniform(-180.0, 180.0))
             wind_seed = draw_seed if wind_seed is None else wind_seed
             heading = draw_heading if heading is None else heading
-        if wind_seed is not None and hasattr(wind, "reseed"):
-            wind.reseed(int(wind_seed))
+        if hasattr(wind, "reseed"):  # no draw, no option: the scenario's own seed
+            wind.reseed(self._wind_seed if wind_seed is None else int(wind_seed))
         if heading is not None:
             initial[S.PSI] = math.radians(float(heading))
         self.setup.initial_state = initial
