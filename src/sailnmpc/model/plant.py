@@ -82,14 +82,9 @@ class Plant:
     def step(self, state: np.ndarray, rates: np.ndarray, wind: WindSample) -> np.ndarray:
         """Advance ``state`` by one control sample; returns the new state and never
         modifies the input. ``rates`` are clipped by :meth:`limit_rates` first."""
-        return self.step_limited(state, self.limit_rates(state, rates), wind)
-
-    def step_limited(self, state: np.ndarray, rates: np.ndarray, wind: WindSample) -> np.ndarray:
-        """:meth:`step` with ``rates`` that :meth:`limit_rates` already returned (clipping
-        is idempotent, so the result is the same; the second clip is skipped)."""
         fn = self._step
         fn.inputs[0][:] = state
-        fn.inputs[1][:] = rates
+        fn.inputs[1][:] = self.limit_rates(state, rates)
         fn.inputs[2][0] = wind.speed_mps
         fn.inputs[3][0] = wind.from_rad
         fn()

@@ -96,7 +96,7 @@ class Episode:
         self.rates = rates
         if self.log is not None:
             self.log.record(self.k, t, x, rates, self.ref, self.wind, cmd or Command(rates))
-        x = plant.step_limited(x, rates, self.wind)
+        x = plant.step(x, rates, self.wind)
         self.state = x
         self.k += 1
         if not np.isfinite(x).all():
