@@ -155,7 +155,7 @@ def test_shift_moves_every_stage_one_sample_forward():
     # the propagated variant ends on F(X_N, U_{N-1}) under the wind in p
     p = tr.parameters(xs[0], 1.0, 0.0, 12.0, 0.0, 1.0)
     xs3, _ = tr.unpack(tr.shift_propagated(w, p))
-    assert np.allclose(xs3[-1], np.asarray(tr.step(xs[-1], us[-1], 12.0, 0.0)).ravel())
+    assert np.allclose(xs3[-1], np.asarray(tr.step(xs[-1], us[-1], 12.0, 0.0, [0.0, 0.0])).ravel())
 
 
 def test_heading_reference_and_tack_rule():

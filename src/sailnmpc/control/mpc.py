@@ -29,7 +29,7 @@ from sailnmpc.control.settings import MpcSettings
 from sailnmpc.core.angles import heading_reference
 from sailnmpc.core.state import CONTROL_STATE, N_CTRL_STATE, N_INPUT, S
 from sailnmpc.core.status import SolveStatus
-from sailnmpc.core.types import Command, Reference, WindSample
+from sailnmpc.core.types import Command, CurrentSample, Reference, WindSample
 from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits
 
@@ -85,10 +85,11 @@ class LinearMpcController:
         f = casadi_rhs(boat, control_state=True)
         xs, ws = ca.SX.sym("x", _NX), ca.SX.sym("w", _NU)
         vw, dw = ca.SX.sym("wind_speed"), ca.SX.sym("wind_from")
-        fx = f(xs, ws, vw, dw)
+        cur = ca.SX.sym("current", 2)
+        fx = f(xs, ws, vw, dw, cur)
         self._lin = ca.Function(
             "mpc_lin",
-            [xs, vw, dw],
+            [xs, vw, dw, cur],
             [
                 ca.substitute(e, ws, ca.DM.zeros(_NU))
                 for e in (fx, ca.jacobian(fx, xs), ca.jacobian(fx, ws))
@@ -156,9 +157,13 @@ class LinearMpcController:
         self.last_plan = None
         self.last_linearisation = None
 
-    def linearise(self, x8: np.ndarray, wind: WindSample) -> tuple[np.ndarray, ...]:
-        """``(A, B, c)`` of the affine model about ``(x8, w = 0)`` (spec 7.1; SI, rad)."""
-        f0, a, b = (np.asarray(v) for v in self._lin(x8, wind.speed_mps, wind.from_rad))
+    def linearise(
+        self, x8: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> tuple[np.ndarray, ...]:
+        """``(A, B, c)`` of the affine model about ``(x8, w = 0)`` (spec 7.1; SI, rad) in the
+        wind and the current (``(c_n, c_e)``, none: zero)."""
+        cur = [0.0, 0.0] if current is None else [current.north_mps, current.east_mps]
+        f0, a, b = (np.asarray(v) for v in self._lin(x8, wind.speed_mps, wind.from_rad, cur))
         return a, b, f0.ravel() - a @ np.asarray(x8, dtype=float)
 
     def _unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -175,11 +180,18 @@ class LinearMpcController:
         sl = np.vstack([sl[1:], sl[-1:]])
         return np.concatenate([xs.ravel(), us.ravel(), sl.ravel()])
 
-    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
+    def __call__(
+        self,
+        t: float,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> Command:
         """Linearise, solve the QP and return the first input (rad/s)."""
         state = np.asarray(state, dtype=float).ravel()
         x8 = state[list(CONTROL_STATE)]
-        a, b, c = self.linearise(x8, wind)
+        a, b, c = self.linearise(x8, wind, current)
         self.last_linearisation = (a, b, c)
         psi_ref = heading_reference(float(state[S.PSI]), ref.psi_rad)
         p = np.concatenate([a.ravel(order="F"), b.ravel(order="F"), c, x8, [ref.u_mps, psi_ref]])

@@ -21,7 +21,7 @@ import numpy as np
 
 from sailnmpc.core.settings import setting
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Command, Controller, Reference, WindSample
+from sailnmpc.core.types import Command, Controller, CurrentSample, Reference, WindSample
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,7 +53,14 @@ class OffsetFreeSpeed:
     def __getattr__(self, name: str):  # noqa: ANN204 - delegate diagnostics (last_plan, ...)
         return getattr(self.inner, name)
 
-    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
+    def __call__(
+        self,
+        t: float,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> Command:
         s = self.settings
         u_d = ref.u_mps
         if math.isfinite(u_d):
@@ -65,4 +72,4 @@ class OffsetFreeSpeed:
                 c = self.correction_mps + s.gain_per_s * self._dt * err
                 self.correction_mps = min(max(c, -s.max_correction_mps), s.max_correction_mps)
             ref = dataclasses.replace(ref, u_mps=u_d + self.correction_mps)
-        return self.inner(t, state, ref, wind)
+        return self.inner(t, state, ref, wind, current)

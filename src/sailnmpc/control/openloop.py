@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Command, Reference, WindSample, rate_towards
+from sailnmpc.core.types import Command, CurrentSample, Reference, WindSample, rate_towards
 from sailnmpc.model.params import Limits
 
 
@@ -39,7 +39,14 @@ class OpenLoopController:
     def reset(self) -> None:
         """Stateless: nothing to reset."""
 
-    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
+    def __call__(
+        self,
+        t: float,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> Command:
         i = max(0, bisect.bisect_right(self._times, t + 1e-9) - 1)
         sail, rudder = self._targets[i]
         lim = self._limits

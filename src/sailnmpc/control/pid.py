@@ -19,7 +19,7 @@ import numpy as np
 from sailnmpc.control.settings import PidGains
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Command, Reference, WindSample, rate_towards
+from sailnmpc.core.types import Command, CurrentSample, Reference, WindSample, rate_towards
 from sailnmpc.model.dynamics import NumpyMath, apparent_wind
 from sailnmpc.model.params import BoatParams, Limits
 
@@ -48,7 +48,14 @@ class PidController:
         de = 0.0 if prev is None else (e - prev) / self._dt
         return kp * e + ki * integral + kd * de
 
-    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
+    def __call__(
+        self,
+        t: float,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> Command:
         g, lim, dt = self.gains, self._limits, self._dt
         e_u = ref.u_mps - state[S.U]
         e_psi = wrap_angle(ref.psi_rad - state[S.PSI])
@@ -63,8 +70,16 @@ class PidController:
         if g.sail_mode == "sheet":
             bound = float(np.clip(0.5 * math.pi + speed_term, 0.0, lim.sail_max_rad))
             nu = (state[S.U], state[S.V], state[S.P], state[S.R])
+            cur = None if current is None else (current.north_mps, current.east_mps)
             a_x, a_y = apparent_wind(
-                NumpyMath, nu, state[S.PHI], state[S.PSI], wind.speed_mps, wind.from_rad, self._boat
+                NumpyMath,
+                nu,
+                state[S.PHI],
+                state[S.PSI],
+                wind.speed_mps,
+                wind.from_rad,
+                self._boat,
+                cur,
             )
             sail = float(np.clip(math.atan2(a_y, a_x), -bound, bound))
         else:

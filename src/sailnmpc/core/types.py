@@ -3,8 +3,9 @@
 The simulation loop (:func:`sailnmpc.sim.loop.simulate`) calls, at every control sample::
 
     wind = wind_model.at(t)                      -> WindSample
-    ref = reference(t, state, wind)              -> Reference
-    cmd = controller(t, state, ref, wind)        -> Command
+    current = current_model.at(t)                -> CurrentSample (None: no current)
+    ref = reference(t, state, wind, current)     -> Reference
+    cmd = controller(t, state, ref, wind, current) -> Command
 
 Every controller (open-loop, PID, linear MPC, NMPC) satisfies :class:`Controller`.
 """
@@ -27,6 +28,34 @@ class WindSample:
 
     speed_mps: float
     from_rad: float
+
+
+@dataclass(frozen=True)
+class CurrentSample:
+    """Water current at one instant: its velocity over ground (m/s) towards north and east
+    (the oceanographic convention: the direction the water flows *to*)."""
+
+    north_mps: float = 0.0
+    east_mps: float = 0.0
+
+    @property
+    def speed_mps(self) -> float:
+        """Current speed (m/s)."""
+        return math.hypot(self.north_mps, self.east_mps)
+
+    def along(self, direction_rad: float) -> float:
+        """Component (m/s) along ``direction_rad`` (clockwise from north)."""
+        return self.north_mps * math.cos(direction_rad) + self.east_mps * math.sin(direction_rad)
+
+
+@dataclass(frozen=True)
+class WaveLoads:
+    """First-order wave loads on the boat over one sample: sway force (N), roll and yaw
+    moments (N m), body frame (:mod:`sailnmpc.environment.waves`)."""
+
+    sway_n: float = 0.0
+    roll_nm: float = 0.0
+    yaw_nm: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -80,8 +109,16 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Forget all internal state (warm starts, integrators) before a new run."""
 
-    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
-        """Return the command for the sample starting at ``t`` (s) from the 10-entry state."""
+    def __call__(
+        self,
+        t: float,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> Command:
+        """Return the command for the sample starting at ``t`` (s) from the 10-entry state
+        (``u, v`` relative to the water, ``x, y`` over ground) and the current (None: none)."""
 
 
 @runtime_checkable
@@ -91,8 +128,10 @@ class ReferenceSource(Protocol):
     def reset(self) -> None:
         """Forget internal state (zigzag latch, tack side...)."""
 
-    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
-        """Return the reference for the sample starting at ``t``."""
+    def __call__(
+        self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> Reference:
+        """Return the reference for the sample starting at ``t`` (current None: none)."""
 
 
 def rate_towards(target: float, current: float, rate_max: float, dt: float) -> float:

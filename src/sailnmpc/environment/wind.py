@@ -8,18 +8,15 @@ at a sample time; the simulator holds it over the control sample (zero-order hol
 
 from __future__ import annotations
 
-import csv
-import io
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from sailnmpc.core.textfile import read_text
 from sailnmpc.core.types import WindSample
+from sailnmpc.environment.series import CsvSeries
 
 
 @runtime_checkable
@@ -104,70 +101,13 @@ class PaperVariableWind:
 
 
 class CsvWind:
-    """Wind from a CSV time series with columns ``t_s, speed_mps, from_deg``.
-
-    Linear interpolation in time; the direction is unwrapped before interpolation so a series
-    crossing north (359 -> 1 deg) interpolates through 0. Before the first and after the last
-    row the end values are held. Times must be finite and strictly increasing, every cell
-    filled (no gaps), speeds finite, >= 0 and <= ``max_speed_mps``. The file is UTF-8 text
-    (a byte-order mark is allowed); every error names the file and the row.
-    """
+    """Wind from a CSV time series with columns ``t_s, speed_mps, from_deg``
+    (:class:`~sailnmpc.environment.series.CsvSeries`: linear interpolation, the direction
+    unwrapped, end values held; every error names ``wind.file``, the file and the row)."""
 
     def __init__(self, path: Path, max_speed_mps: float = math.inf) -> None:
-        self.path = Path(path)
-        t, v, d = self._read(self.path, max_speed_mps)
-        self._t = t
-        self._v = v
-        self._d = np.unwrap(np.radians(d))
-
-    @staticmethod
-    def _read(path: Path, max_speed_mps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if not path.is_file():
-            raise ValueError(f"wind.file: {path}: no such file")
-        text = read_text(path, f"wind.file: {path}")
-        reader = csv.reader(io.StringIO(text, newline=""))
-        try:
-            return CsvWind._parse(reader, path, max_speed_mps)
-        except csv.Error as err:
-            raise ValueError(f"wind.file: {path}:{reader.line_num}: {err}") from None
-
-    @staticmethod
-    def _parse(
-        reader: Iterator[list[str]], path: Path, max_speed_mps: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        header = [h.strip() for h in next(reader, [])]
-        if header != ["t_s", "speed_mps", "from_deg"]:
-            raise ValueError(
-                f"wind.file: {path}: header must be 't_s,speed_mps,from_deg', got {header}"
-            )
-        rows: list[tuple[float, float, float]] = []
-        for lineno, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != 3 or any(not c.strip() for c in row):
-                raise ValueError(f"wind.file: {path}:{lineno}: expected 3 values, found a gap")
-            try:
-                t, v, d = (float(c) for c in row)
-            except ValueError:
-                raise ValueError(f"wind.file: {path}:{lineno}: not a number: {row}") from None
-            if not all(math.isfinite(x) for x in (t, v, d)):
-                raise ValueError(f"wind.file: {path}:{lineno}: non-finite value {row}")
-            if v < 0:
-                raise ValueError(f"wind.file: {path}:{lineno}: speed_mps must be >= 0")
-            if v > max_speed_mps:
-                raise ValueError(
-                    f"wind.file: {path}:{lineno}: speed_mps {v:g} exceeds the limit "
-                    f"of {max_speed_mps:g} m/s"
-                )
-            if rows and t <= rows[-1][0]:
-                raise ValueError(f"wind.file: {path}:{lineno}: t_s must be strictly increasing")
-            rows.append((t, v, d))
-        if not rows:
-            raise ValueError(f"wind.file: {path}: no data rows")
-        arr = np.array(rows)
-        return arr[:, 0], arr[:, 1], arr[:, 2]
+        self.series = CsvSeries(path, "wind.file", "from_deg", max_speed_mps)
+        self.path = self.series.path
 
     def at(self, t: float) -> WindSample:
-        speed = float(np.interp(t, self._t, self._v))
-        direction = float(np.interp(t, self._t, self._d))
-        return WindSample(speed, math.remainder(direction, 2.0 * math.pi))
+        return WindSample(*self.series.at(t))

@@ -56,6 +56,10 @@ class ReducedTarget:
         Whether the course lies inside the no-go zone (sailed by tacking).
     wind_speed_mps, wind_from_rad : float
         The mean wind the reach was computed for (m/s, rad).
+    current_mps, current_towards_rad : float
+        The mean current the reach over ground was computed for (m/s, rad; 0: none,
+        :func:`~sailnmpc.guidance.set_drift.reach_over_ground`). A reach of 0 is a course
+        the boat cannot make good at all: the current sets it back faster than it sails.
     """
 
     what: str
@@ -66,10 +70,29 @@ class ReducedTarget:
     upwind: bool
     wind_speed_mps: float
     wind_from_rad: float
+    current_mps: float = 0.0
+    current_towards_rad: float = 0.0
+
+    @property
+    def unreachable(self) -> bool:
+        """True when the course cannot be made good at all (reach 0)."""
+        return self.reachable_mps <= 0.0
 
     def notice(self) -> str:
         """One line for the run's warnings."""
         how = "by tacking" if self.upwind else "on that course"
+        if self.current_mps > 0.0:
+            how += (
+                f" against a current of {self.current_mps:.3g} m/s towards "
+                f"{math.degrees(self.current_towards_rad) % 360.0:.0f} deg"
+            )
+        if self.unreachable:
+            return (
+                f"{self.what} = {self.requested_mps:g} m/s is unreachable: the boat cannot make "
+                f"good any speed {how} in {self.wind_speed_mps:.3g} m/s of wind from "
+                f"{math.degrees(self.wind_from_rad) % 360.0:.0f} deg: tracking "
+                f"{self.target_mps:.3f} m/s"
+            )
         return (
             f"{self.what} = {self.requested_mps:g} m/s is beyond what the boat can make good "
             f"{how} in {self.wind_speed_mps:.3g} m/s of wind from "
@@ -88,7 +111,15 @@ class ReducedTarget:
             "upwind": self.upwind,
             "wind_speed_mps": self.wind_speed_mps,
             "wind_from_deg": round(math.degrees(self.wind_from_rad), 6),
-        }
+        } | (
+            {
+                "current_mps": round(self.current_mps, 6),
+                "current_towards_deg": round(math.degrees(self.current_towards_rad), 6),
+                "unreachable": self.unreachable,
+            }
+            if self.current_mps > 0.0
+            else {}
+        )
 
 
 def made_good(polar: Polar, twa_rad: float, along_rad: float, scale: float = 1.0) -> float:

@@ -81,6 +81,10 @@ class GuidanceParams:
         tacks leave (the reach of an upwind leg; measured 0.87-0.89 at 8-16 m/s).
     nogo_setpoints : ``"close-hauled"``: a set-point heading inside the no-go zone is sailed
         close-hauled on the nearer tack (a deviation); ``"as-given"``: the paper.
+    ignore_current : with a ``[current]``, the trajectory guidance works on the velocity over
+        ground and steers the heading that makes good the LOS course against the current's
+        set (:mod:`sailnmpc.guidance.set_drift`); ``True`` makes it blind to the current (it
+        then steers as in still water), for comparison.
     """
 
     lookahead_m: float = setting(3.0, gt=0.0)
@@ -112,6 +116,7 @@ class GuidanceParams:
     target_fraction: float = setting(0.9, ge=0.0, le=1.0)  # paper 0
     tack_efficiency: float = setting(0.88, gt=0.0, le=1.0)
     nogo_setpoints: Literal["close-hauled", "as-given"] = "close-hauled"  # paper "as-given"
+    ignore_current: bool = False
 
     def __post_init__(self) -> None:
         choices = {
@@ -123,6 +128,10 @@ class GuidanceParams:
             if f.name in choices:
                 if value not in choices[f.name]:
                     raise ValueError(f"guidance.{f.name}: expected one of {choices[f.name]}")
+                continue
+            if f.name == "ignore_current":
+                if not isinstance(value, bool):
+                    raise ValueError(f"guidance.{f.name}: expected true or false, got {value!r}")
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"guidance.{f.name}: expected a number, got {value!r}")

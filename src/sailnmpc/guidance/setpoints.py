@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.core.types import CurrentSample, Reference, WindSample
 from sailnmpc.guidance.trajectory import finite_triple
 
 
@@ -73,6 +73,8 @@ class SetpointSchedule:
         i = bisect_right(self._times, t) - 1
         return i if i > 0 else 0
 
-    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+    def __call__(
+        self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> Reference:
         """The set-point active at ``t`` (mode 0; the guidance fields stay NaN)."""
         return self._refs[self.index(t)]

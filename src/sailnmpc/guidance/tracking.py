@@ -5,6 +5,12 @@ Section 4, Fig. 8; spec sections 5 and 8).
 sample it computes the reference point (x_d, y_d), the path-frame errors (x_e, y_e), decides
 between LOS (mode 1) and the latched zigzag (mode 2, spec [A18]) and returns the surge and
 heading references u_d = U_d cos(beta), psi_d.
+
+In a current (issue 17) the legs are lines on the chart: the errors and their rates are over
+ground, the laws' course and speed are over ground, and the heading and surge references are
+those through the water that make them good (:mod:`sailnmpc.guidance.set_drift`): the
+current's set is compensated like the leeway. ``guidance.ignore_current`` makes the guidance
+blind to the current (still-water steering), for comparison.
 """
 
 from __future__ import annotations
@@ -16,10 +22,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from sailnmpc.core.angles import wrap_angle
-from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.core.types import CurrentSample, Reference, WindSample
 from sailnmpc.guidance.corner import CornerGoal
 from sailnmpc.guidance.feasible import ReducedTarget
-from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading, side
+from sailnmpc.guidance.los import (
+    GuidanceParams,
+    clip_no_go,
+    drift_angle,
+    los_guidance,
+    los_heading,
+    side,
+)
+from sailnmpc.guidance.set_drift import along_across, reach_over_ground, water_track
 from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
 from sailnmpc.guidance.zigzag import (
     ZigzagStateMachine,
@@ -171,10 +185,16 @@ class TrajectoryGuidance:
         t_left = self.trajectory.time_to_corner(t) - self.params.corner_lead_s
         return t_left if t_left > 0.0 else math.inf
 
-    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+    def __call__(
+        self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> Reference:
         """Reference for the sample starting at ``t`` (s) from the 10-entry state
-        [u, v, p, r, phi, psi, x, y, delta_s, delta_r] and the current wind."""
+        [u, v, p, r, phi, psi, x, y, delta_s, delta_r] (``u, v`` through the water, ``x, y``
+        over ground), the wind and the water current (None: none; module docstring)."""
         p = self.params
+        cur = current
+        if cur is None or p.ignore_current or (cur.north_mps == 0.0 and cur.east_mps == 0.0):
+            cur = None
         vals = state.tolist() if hasattr(state, "tolist") else list(state)
         u, v, p_rate, r_rate, phi, psi, x, y = vals[:8]
         true = self.trajectory.sample(t)
@@ -201,8 +221,9 @@ class TrajectoryGuidance:
         elif zigzag_active_for(psi_a, psi_tw, p):
             zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
 
-        _, _, x_dot, y_dot = kinematics(FloatMath, (u, v, p_rate, r_rate), phi, psi)
-        y_e_rate = -s * x_dot + c * y_dot
+        flow = None if cur is None else (cur.north_mps, cur.east_mps)
+        _, _, x_dot, y_dot = kinematics(FloatMath, (u, v, p_rate, r_rate), phi, psi, flow)
+        y_e_rate = -s * x_dot + c * y_dot  # over ground
         if zz.active:
             t_left = self._time_to_corner(t)
             goal = None
@@ -211,15 +232,23 @@ class TrajectoryGuidance:
             sigma = zz.update(t, psi, psi_tw, y_e, y_e_rate, t_left, goal)
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)
-            speed = zigzag_speed(u_a, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
+            u_a_water = u_a if cur is None else u_a - along_across(cur, psi_a)[0]
+            speed = zigzag_speed(u_a_water, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
             mode, saturated, clipped, tacking = self.MODE_ZIGZAG, False, False, not zz.tack_complete
         else:
             sigma = 0
             u_max = self.speed_limit(psi_a, wind)
+            if cur is not None:  # the reach over ground along the leg
+                u_max = reach_over_ground(u_max, cur, psi_a)
             y_los = y_e + p.los_lead_s * y_e_rate
             cmd = los_guidance(x_e, y_los, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
             speed, psi_d = cmd.speed_mps, cmd.heading_rad
-            mode, saturated, clipped, tacking = self.MODE_LOS, cmd.saturated, cmd.clipped, False
+            clipped = cmd.clipped
+            if cur is not None:  # through the water: make good course psi_d + beta
+                set_rad, speed = water_track(psi_d + beta, speed, cur, p.u_min_mps)
+                psi_d, clip2 = clip_no_go(psi_d + set_rad, psi_a, psi_tw, p)
+                psi_d, clipped = wrap_angle(psi_d), clipped or clip2
+            mode, saturated, tacking = self.MODE_LOS, cmd.saturated, False
 
         rel = wrap_angle(psi - psi_tw)
         through = rel * (rel + wrap_angle(psi_d - psi)) < 0.0

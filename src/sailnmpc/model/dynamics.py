@@ -7,6 +7,13 @@ compiled integrator and by the MPC/NMPC prediction models).
 
 The state layouts (10-entry simulation state, 8-entry controller state, 2 inputs) are those of
 :mod:`sailnmpc.core.state`.
+
+Current (docs/model.md, "Currents and waves"): the body velocities ``u, v, p, r`` are the
+boat's velocities *relative to the water*; every hydrodynamic force (rudder, keel, hull) acts
+on them. The positions ``x, y`` are over ground: the kinematics add the current's earth-frame
+velocity ``(c_n, c_e)`` (m/s, north / east). The apparent wind is the true wind relative to the
+boat's velocity *over ground*, i.e. the wind relative to the water minus the boat's water
+velocity. A current ``None`` leaves every expression exactly as without one.
 """
 
 from __future__ import annotations
@@ -73,6 +80,14 @@ def _smooth_norm(m: Any, a: Any, b: Any, eps: float) -> Any:
     return m.sqrt(a * a + b * b + eps * eps)
 
 
+def current_along_across(m: Any, current: tuple[Any, Any], psi: Any) -> tuple[Any, Any]:
+    """The horizontal current ``(c_n, c_e)`` (m/s, towards north / east) resolved along and
+    across the heading ``psi`` (rad): ``(c_x, c_y)``, ``c_y`` positive to starboard."""
+    c_n, c_e = current
+    c, s = m.cos(psi), m.sin(psi)
+    return c_n * c + c_e * s, c_e * c - c_n * s
+
+
 def apparent_wind(
     m: Any,
     nu: tuple[Any, Any, Any, Any],
@@ -81,15 +96,24 @@ def apparent_wind(
     wind_speed: Any,
     wind_from: Any,
     bp: BoatParams,
+    current: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
     """Apparent wind at the sail point as a body-frame *coming-from* vector (spec 2.2).
 
     Returns ``(a_x, a_y)`` in m/s; the apparent-wind angle is ``atan2(a_y, a_x)`` (0: head-on,
-    +90 deg: from starboard) and its speed ``hypot(a_x, a_y)``.
+    +90 deg: from starboard) and its speed ``hypot(a_x, a_y)``. ``nu`` is relative to the
+    water; with a ``current`` ``(c_n, c_e)`` (m/s) the boat's velocity over ground is
+    ``nu`` plus the current, and the air is still over ground, so the current's components
+    along / across the heading add to ``a_x`` / ``a_y`` (the horizontal across component
+    projected on the heeled body axis by ``cos(phi)``, like the wind's).
     """
     u, v, p, r = nu
     a_x = wind_speed * m.cos(wind_from - psi) + u - r * bp.sail_y_m
     a_y = wind_speed * m.sin(wind_from - psi) * m.cos(phi) + v + r * bp.sail_x_m - p * bp.sail_z_m
+    if current is not None:
+        c_x, c_y = current_along_across(m, current, psi)
+        a_x = a_x + c_x
+        a_y = a_y + c_y * m.cos(phi)
     return a_x, a_y
 
 
@@ -103,6 +127,7 @@ def forces(
     wind_speed: Any,
     wind_from: Any,
     bp: BoatParams,
+    current: tuple[Any, Any] | None = None,
 ) -> Forces:
     """Total body forces and moments (spec sections 2.2-2.5).
 
@@ -121,13 +146,16 @@ def forces(
         True wind speed (m/s) and the direction it blows *from* (rad, clockwise from north).
     bp : BoatParams
         Boat parameters.
+    current : tuple or None
+        Current ``(c_n, c_e)`` (m/s, towards north / east); only the sail sees it (through
+        the apparent wind), the water forces act on ``nu``, which is relative to the water.
     """
     u, v, p, r = nu
     eps = bp.smoothing_mps
     sin, cos = m.sin, m.cos
 
     # --- sail: apparent wind, coming-from vector in the body frame (spec 2.2) ---
-    a_x, a_y = apparent_wind(m, nu, phi, psi, wind_speed, wind_from, bp)
+    a_x, a_y = apparent_wind(m, nu, phi, psi, wind_speed, wind_from, bp, current)
     v_aw = _smooth_norm(m, a_x, a_y, eps)
     fn_s = (
         0.5
@@ -192,21 +220,39 @@ def forces(
 
 
 def kinematics(
-    m: Any, nu: tuple[Any, Any, Any, Any], phi: Any, psi: Any
+    m: Any,
+    nu: tuple[Any, Any, Any, Any],
+    phi: Any,
+    psi: Any,
+    current: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any, Any, Any]:
     """Kinematics of paper Eq. 2: ``(phi_dot, psi_dot, x_dot, y_dot)`` from the body velocities
     ``nu = (u, v, p, r)`` (m/s, m/s, rad/s, rad/s), roll ``phi`` and heading ``psi`` (rad).
 
-    ``x`` points north, ``y`` east (m); ``psi_dot = r cos(phi)``, ``phi_dot = p``.
+    ``x`` points north, ``y`` east (m); ``psi_dot = r cos(phi)``, ``phi_dot = p``. ``nu`` is
+    relative to the water; a ``current`` ``(c_n, c_e)`` (m/s) adds to the velocity over
+    ground: ``x_dot += c_n``, ``y_dot += c_e``.
     """
     u, v, p, r = nu
     cphi = m.cos(phi)
     x_dot = u * m.cos(psi) - v * cphi * m.sin(psi)
     y_dot = u * m.sin(psi) + v * cphi * m.cos(psi)
+    if current is not None:
+        x_dot = x_dot + current[0]
+        y_dot = y_dot + current[1]
     return p, r * cphi, x_dot, y_dot
 
 
-def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: BoatParams) -> Any:
+def rhs(
+    m: Any,
+    state: Any,
+    rates: Any,
+    wind_speed: Any,
+    wind_from: Any,
+    bp: BoatParams,
+    current: tuple[Any, Any] | None = None,
+    disturbance: tuple[Any, Any, Any] | None = None,
+) -> Any:
     """Time derivative of the 10-entry simulation state (spec section 2.6, paper Eq. 1-3).
 
     Parameters
@@ -221,6 +267,12 @@ def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: Boa
         True wind speed (m/s) and from-direction (rad).
     bp : BoatParams
         Boat parameters.
+    current : tuple or None
+        Current ``(c_n, c_e)`` (m/s, towards north / east): ``u, v`` are relative to the
+        water, ``x, y`` over ground (module docstring). None: no current.
+    disturbance : tuple or None
+        Additive external sway force (N), roll and yaw moments (N m), e.g. the first-order
+        wave loads of :mod:`sailnmpc.environment.waves` (the plant's input only).
 
     Returns
     -------
@@ -228,7 +280,11 @@ def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: Boa
     """
     u, v, p, r = state[S.U], state[S.V], state[S.P], state[S.R]
     phi, psi = state[S.PHI], state[S.PSI]
-    f = forces(m, (u, v, p, r), phi, psi, state[S.DS], state[S.DR], wind_speed, wind_from, bp)
+    f = forces(
+        m, (u, v, p, r), phi, psi, state[S.DS], state[S.DR], wind_speed, wind_from, bp, current
+    )
+    if disturbance is not None:
+        f = Forces(f.surge, f.sway + disturbance[0], f.roll + disturbance[1], f.yaw + disturbance[2])
     m11 = bp.mass_kg - bp.added_mass_x_kg
     m22 = bp.mass_kg - bp.added_mass_y_kg
     m44 = bp.inertia_xx_kgm2 - bp.added_inertia_roll_kgm2
@@ -239,34 +295,53 @@ def rhs(m: Any, state: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: Boa
     v_dot = (f.sway - m11 * u * r) / m22
     p_dot = f.roll / m44
     r_dot = (f.yaw + munk * u * v) / m66
-    phi_dot, psi_dot, x_dot, y_dot = kinematics(m, (u, v, p, r), phi, psi)  # paper Eq. 2
+    phi_dot, psi_dot, x_dot, y_dot = kinematics(m, (u, v, p, r), phi, psi, current)  # Eq. 2
     return m.stack([u_dot, v_dot, p_dot, r_dot, phi_dot, psi_dot, x_dot, y_dot, rates[0], rates[1]])
 
 
 def control_rhs(
-    m: Any, xc: Any, rates: Any, wind_speed: Any, wind_from: Any, bp: BoatParams
+    m: Any,
+    xc: Any,
+    rates: Any,
+    wind_speed: Any,
+    wind_from: Any,
+    bp: BoatParams,
+    current: tuple[Any, Any] | None = None,
 ) -> Any:
     """Derivative of the 8-entry controller state ``[u, v, p, r, phi, psi, ds, dr]``.
 
-    The same expression as :func:`rhs` with the position rows dropped (they do not feed back).
+    The same expression as :func:`rhs` with the position rows dropped (they do not feed back;
+    the current still reaches the sail through the apparent wind).
     """
     u, v, p, r, phi, psi, ds, dr = (xc[i] for i in range(N_CTRL_STATE))
     full = [u, v, p, r, phi, psi, 0.0, 0.0, ds, dr]
-    d = rhs(m, full, rates, wind_speed, wind_from, bp)
+    d = rhs(m, full, rates, wind_speed, wind_from, bp, current)
     return m.stack([d[i] for i in CONTROL_STATE])
 
 
-def casadi_rhs(bp: BoatParams, *, control_state: bool = False) -> ca.Function:
-    """Build ``f(x, w, wind_speed, wind_from) -> xdot`` as a CasADi SX Function.
+def casadi_rhs(
+    bp: BoatParams, *, control_state: bool = False, disturbance: bool = False
+) -> ca.Function:
+    """Build ``f(x, w, wind_speed, wind_from, current) -> xdot`` as a CasADi SX Function;
+    ``current`` is the 2-vector ``(c_n, c_e)`` (m/s).
 
-    ``control_state=True`` gives the 8-state NMPC model, otherwise the 10-state plant model.
+    ``control_state=True`` gives the 8-state NMPC model, otherwise the 10-state plant model;
+    ``disturbance=True`` (plant only) adds a sixth input ``tau`` = (sway N, roll N m, yaw N m).
     """
     n = N_CTRL_STATE if control_state else N_SIM_STATE
     x = ca.SX.sym("x", n)
     w = ca.SX.sym("w", N_INPUT)
     vw = ca.SX.sym("wind_speed")
     dw = ca.SX.sym("wind_from")
-    fun = control_rhs if control_state else rhs
+    cur = ca.SX.sym("current", 2)
     xs = [x[i] for i in range(n)]
-    xdot = fun(CasadiMath, xs, [w[0], w[1]], vw, dw, bp)
-    return ca.Function("f", [x, w, vw, dw], [xdot], ["x", "w", "wind_speed", "wind_from"], ["xdot"])
+    args, names = [x, w, vw, dw, cur], ["x", "w", "wind_speed", "wind_from", "current"]
+    if control_state:
+        xdot = control_rhs(CasadiMath, xs, [w[0], w[1]], vw, dw, bp, (cur[0], cur[1]))
+    else:
+        tau = ca.SX.sym("tau", 3) if disturbance else None
+        dist = None if tau is None else (tau[0], tau[1], tau[2])
+        xdot = rhs(CasadiMath, xs, [w[0], w[1]], vw, dw, bp, (cur[0], cur[1]), dist)
+        if tau is not None:
+            args, names = [*args, tau], [*names, "tau"]
+    return ca.Function("f", args, [xdot], names, ["xdot"])

@@ -2,7 +2,8 @@
 
 The plant integrates :func:`sailnmpc.model.dynamics.rhs` (the same expression the
 controllers use) with fixed-step RK4 at ``internal_step_s`` (default 0.01 s, spec [A26])
-under a zero-order hold on the actuator rates and on the wind over one control sample.
+under a zero-order hold on the actuator rates, the wind, the current and the external (wave)
+loads over one control sample.
 The whole sample (all sub-steps) is one CasADi Function, compiled to C and cached
 (:mod:`sailnmpc.codegen`), called through a zero-copy buffer.
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.core.state import N_INPUT, N_SIM_STATE, S
-from sailnmpc.core.types import WindSample
+from sailnmpc.core.types import CurrentSample, WaveLoads, WindSample
 from sailnmpc.model.dynamics import casadi_rhs
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig
 
@@ -26,25 +27,28 @@ _DS, _DR = int(S.DS), int(S.DR)
 
 
 def build_sample_map(bp: BoatParams, dt: float, substeps: int, method: str = "rk4") -> ca.Function:
-    """CasADi Function ``F(x, w, wind_speed, wind_from) -> x_next`` over one sample of
-    ``dt`` seconds with ``substeps`` fixed steps of RK4 (or explicit Euler)."""
-    f = casadi_rhs(bp)
+    """CasADi Function ``F(x, w, wind_speed, wind_from, current, tau) -> x_next`` over one
+    sample of ``dt`` seconds with ``substeps`` fixed steps of RK4 (or explicit Euler);
+    ``current`` = (c_n, c_e) (m/s), ``tau`` = external (sway N, roll N m, yaw N m)."""
+    f = casadi_rhs(bp, disturbance=True)
     x = ca.SX.sym("x", N_SIM_STATE)
     w = ca.SX.sym("w", N_INPUT)
     vw = ca.SX.sym("wind_speed")
     dw = ca.SX.sym("wind_from")
+    cur = ca.SX.sym("current", 2)
+    tau = ca.SX.sym("tau", 3)
     h = dt / substeps
     xk = x
     for _ in range(substeps):
         if method == "euler":
-            xk = xk + h * f(xk, w, vw, dw)
+            xk = xk + h * f(xk, w, vw, dw, cur, tau)
         else:
-            k1 = f(xk, w, vw, dw)
-            k2 = f(xk + 0.5 * h * k1, w, vw, dw)
-            k3 = f(xk + 0.5 * h * k2, w, vw, dw)
-            k4 = f(xk + h * k3, w, vw, dw)
+            k1 = f(xk, w, vw, dw, cur, tau)
+            k2 = f(xk + 0.5 * h * k1, w, vw, dw, cur, tau)
+            k3 = f(xk + 0.5 * h * k2, w, vw, dw, cur, tau)
+            k4 = f(xk + h * k3, w, vw, dw, cur, tau)
             xk = xk + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("plant_step", [x, w, vw, dw], [xk])
+    return ca.Function("plant_step", [x, w, vw, dw, cur, tau], [xk])
 
 
 class Plant:
@@ -79,14 +83,28 @@ class Plant:
         out[1] = _limit_rate(float(rates[1]), state[_DR], *self._rudder, self._dt)
         return out
 
-    def step(self, state: np.ndarray, rates: np.ndarray, wind: WindSample) -> np.ndarray:
+    def step(
+        self,
+        state: np.ndarray,
+        rates: np.ndarray,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+        loads: WaveLoads | None = None,
+    ) -> np.ndarray:
         """Advance ``state`` by one control sample; returns the new state and never
-        modifies the input. ``rates`` are clipped by :meth:`limit_rates` first."""
+        modifies the input. ``rates`` are clipped by :meth:`limit_rates` first; ``current``
+        and the external ``loads`` (None: none) are held over the sample."""
         fn = self._step
         fn.inputs[0][:] = state
         fn.inputs[1][:] = self.limit_rates(state, rates)
         fn.inputs[2][0] = wind.speed_mps
         fn.inputs[3][0] = wind.from_rad
+        cur, tau = fn.inputs[4], fn.inputs[5]
+        cur[0], cur[1] = (0.0, 0.0) if current is None else (current.north_mps, current.east_mps)
+        if loads is None:
+            tau[:] = 0.0
+        else:
+            tau[0], tau[1], tau[2] = loads.sway_n, loads.roll_nm, loads.yaw_nm
         fn()
         nxt = fn.outputs[0].copy()
         for i, amax in ((_DS, self._sail[0]), (_DR, self._rudder[0])):

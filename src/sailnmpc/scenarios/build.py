@@ -14,11 +14,12 @@ import numpy as np
 
 from sailnmpc.control.settings import PidGains
 from sailnmpc.core.state import N_SIM_STATE, S
-from sailnmpc.core.types import Controller, Reference, ReferenceSource, WindSample
+from sailnmpc.core.types import Controller, CurrentSample, Reference, ReferenceSource, WindSample
+from sailnmpc.environment.current import CurrentModel
 from sailnmpc.environment.wind import ConstantWind, CsvWind, PaperVariableWind, WindModel
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig
 from sailnmpc.model.plant import Plant
-from sailnmpc.scenarios import bounds, schema, sections
+from sailnmpc.scenarios import bounds, schema, sea_schema, sections
 from sailnmpc.sim.loop import Setup
 
 
@@ -81,15 +82,21 @@ class _FixedReference:
     def reset(self) -> None:
         """Stateless."""
 
-    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+    def __call__(
+        self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> Reference:
         return Reference(math.nan, math.nan)
 
 
 def reference_source(
-    scen: schema.Scenario, boat: BoatParams, lim: Limits, wind: WindModel
+    scen: schema.Scenario,
+    boat: BoatParams,
+    lim: Limits,
+    wind: WindModel,
+    current: CurrentModel | None = None,
 ) -> ReferenceSource:
-    """Set-point schedule or trajectory guidance of the ``[reference]`` table (``wind``: the
-    run's wind model, whose mean decides what the boat can reach)."""
+    """Set-point schedule or trajectory guidance of the ``[reference]`` table (``wind`` and
+    ``current``: the run's models, whose means decide what the boat can reach)."""
     ref = scen.reference
     if ref is None:
         return _FixedReference()
@@ -97,7 +104,7 @@ def reference_source(
 
     if isinstance(ref, schema.SetpointsSection):
         return setpoint_schedule(scen, ref, lim, wind)
-    return trajectory_guidance(scen, ref, boat, lim, wind)
+    return trajectory_guidance(scen, ref, boat, lim, wind, current)
 
 
 def controller(section: Any, scen: schema.Scenario, boat: BoatParams, lim: Limits) -> Controller:
@@ -154,13 +161,20 @@ def build_setup(
     ctrl_boat = controller_boat or boat
     section = controller_section or scen.controller
     wind = wind_model(scen, base_dir)
+    try:
+        current = sea_schema.current_model(scen.current, base_dir)
+    except ValueError as err:
+        raise schema.ScenarioError(str(err)) from None
+    waves = sea_schema.wave_model(scen.waves, scen.scenario.seed, boat.gravity_mps2)
     return Setup(
         plant=plant,
         wind=wind,
-        reference=reference_source(scen, ctrl_boat, lim, wind),
+        reference=reference_source(scen, ctrl_boat, lim, wind, current),
         controller=None if agent_driven else controller(section, scen, ctrl_boat, lim),
         duration_s=scen.scenario.duration_s,
         initial_state=initial_state(scen.initial),
+        current=current,
+        waves=waves,
     )
 
 

@@ -9,9 +9,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sailnmpc.core.types import ReferenceSource, WindSample
+from sailnmpc.core.types import CurrentSample, ReferenceSource, WindSample
+from sailnmpc.environment.current import CurrentModel
 from sailnmpc.environment.wind import WindModel
 from sailnmpc.guidance.feasible import ReducedTarget, close_hauled, reachable_speed
+from sailnmpc.guidance.set_drift import reach_over_ground
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios import schema, sections
 from sailnmpc.scenarios.schema import ScenarioError
@@ -41,6 +43,22 @@ def mean_wind(scen: schema.Scenario, wind: WindModel, t0_s: float, t1_s: float) 
     return WindSample(float(np.mean([x.speed_mps for x in samples])), math.atan2(s, c))
 
 
+def mean_current(
+    current: CurrentModel | None, t0_s: float, t1_s: float
+) -> CurrentSample | None:
+    """The mean current over ``[t0_s, t1_s]`` (sampled every second; None: no current or
+    a zero mean)."""
+    if current is None:
+        return None
+    times = np.arange(t0_s, max(t1_s, t0_s) + 1e-9, 1.0)
+    samples = [current.at(float(t)) for t in times]
+    mean = CurrentSample(
+        float(np.mean([c.north_mps for c in samples])),
+        float(np.mean([c.east_mps for c in samples])),
+    )
+    return None if mean.speed_mps == 0.0 else mean
+
+
 def _board_rad(scen: schema.Scenario, lim: Limits) -> float:
     """The zigzag's close-hauled angle off the wind, psi_zone / 2 + theta (rad, spec 5.3)."""
     return lim.no_go_half_rad + math.radians(scen.guidance.overshoot_deg)
@@ -52,17 +70,22 @@ def reachable_legs(
     lim: Limits,
     polar: Polar,
     wind: WindModel,
+    current: CurrentModel | None = None,
 ) -> tuple[list[tuple[float, float, float]], list[ReducedTarget]]:
     """The legs ``(duration_s, speed_mps, course_rad)`` with every speed beyond the boat's
-    reach in the leg's mean wind replaced by ``guidance.target_fraction`` of that reach
-    (:func:`~sailnmpc.guidance.feasible.reachable_speed`), and the replacements made."""
+    reach in the leg's mean wind (and over ground in its mean current) replaced by
+    ``guidance.target_fraction`` of that reach
+    (:func:`~sailnmpc.guidance.feasible.reachable_speed`), and the replacements made. A leg
+    the current makes unreachable (reach 0) is always reported (and tracked at 0 m/s when
+    ``target_fraction > 0``), unless the guidance ignores the current."""
     g = scen.guidance
     legs, reduced = [], []
     t = 0.0
     for i, leg in enumerate(ref.legs):
         course = math.radians(leg.course_deg)
         speed = leg.speed_mps
-        if g.target_fraction > 0.0:
+        mc = None if g.ignore_current else mean_current(current, t, t + leg.duration_s)
+        if g.target_fraction > 0.0 or mc is not None:
             mw = mean_wind(scen, wind, t, t + leg.duration_s)
             reach, upwind = reachable_speed(
                 polar,
@@ -74,8 +97,10 @@ def reachable_legs(
                 g.tack_efficiency,
                 lim.u_max_mps,
             )
-            if speed > reach:
-                target = g.target_fraction * reach
+            if mc is not None:
+                reach = reach_over_ground(reach, mc, course)
+            if speed > reach and (g.target_fraction > 0.0 or reach <= 0.0):
+                target = g.target_fraction * reach if g.target_fraction > 0.0 else speed
                 reduced.append(
                     ReducedTarget(
                         f"reference.legs[{i}].speed_mps",
@@ -86,6 +111,8 @@ def reachable_legs(
                         upwind,
                         mw.speed_mps,
                         mw.from_rad,
+                        0.0 if mc is None else mc.speed_mps,
+                        0.0 if mc is None else math.atan2(mc.east_mps, mc.north_mps),
                     )
                 )
                 speed = target
@@ -132,9 +159,10 @@ def trajectory_guidance(
     boat: BoatParams,
     lim: Limits,
     wind: WindModel,
+    current: CurrentModel | None = None,
 ) -> ReferenceSource:
     """LOS / backstepping / zigzag guidance along the scenario's straight legs, each with a
-    speed the boat can make good (:func:`reachable_legs`)."""
+    speed the boat can make good (:func:`reachable_legs`, over ground in a current)."""
     from sailnmpc.guidance.los import GuidanceParams
     from sailnmpc.guidance.tracking import TrajectoryGuidance
     from sailnmpc.guidance.trajectory import Leg, StraightLegTrajectory
@@ -146,7 +174,7 @@ def trajectory_guidance(
     except ValueError as err:
         raise ScenarioError(str(err).splitlines()[0]) from None
     polar = compute_polar(boat, lim, polar_wind_speed(scen))
-    legs, reduced = reachable_legs(scen, ref, lim, polar, wind)
+    legs, reduced = reachable_legs(scen, ref, lim, polar, wind, current)
     try:
         trajectory = StraightLegTrajectory(
             [Leg(*leg) for leg in legs], start=(ref.start_x_m, ref.start_y_m)

@@ -39,6 +39,7 @@ from sailnmpc.scenarios.bounds import (
 )
 from sailnmpc.scenarios.geo_schema import GeographySection, MissionSection, check_geography
 from sailnmpc.scenarios.presets import apply_preset
+from sailnmpc.scenarios.sea_schema import CurrentSection, WavesSection
 from sailnmpc.scenarios.sections import (
     CheckedSection,
     GeneratedSection,
@@ -269,6 +270,8 @@ class Scenario(StrictModel):
     initial: InitialSection = Field(default_factory=InitialSection)
     limits: LimitsSection = Field(default_factory=LimitsSection)
     wind: WindSection = Field(default_factory=lambda: ConstantWindSection(kind="constant"))
+    current: CurrentSection | None = None  # [current], sea_schema.py (None: still water)
+    waves: WavesSection | None = None  # [waves], sea_schema.py (None: flat water)
     controller: ControllerSection = Field(default_factory=lambda: OpenLoopSection(kind="open-loop"))
     reference: ReferenceSection | None = None
     guidance: GuidanceSection = Field(default_factory=GuidanceSection)
@@ -288,6 +291,7 @@ def _field_path(loc: tuple[Any, ...]) -> str:
             "constant",
             "paper-variable",
             "csv",
+            "tidal",
             "open-loop",
             "pid",
             "nmpc",

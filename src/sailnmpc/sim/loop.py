@@ -1,7 +1,8 @@
-"""The one place that orders a control sample: wind -> reference -> controller -> plant -> log.
+"""The one place that orders a control sample: wind, current -> reference -> controller ->
+wave loads -> plant -> log.
 
-:class:`Episode` advances a run sample by sample (the wind and reference of a sample, then the
-plant over it, then the checks that end a run early); :func:`simulate` closes the loop with
+:class:`Episode` advances a run sample by sample (the wind, current and reference of a sample,
+then the wave loads and the plant over it, then the checks that end a run early); :func:`simulate` closes the loop with
 the scenario's controller, and the Gymnasium environments (:mod:`sailnmpc.envs`) with an
 agent's action, so both see the same sequence.
 """
@@ -16,7 +17,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Command, Controller, Reference, ReferenceSource, WindSample
+from sailnmpc.core.types import (
+    Command,
+    Controller,
+    CurrentSample,
+    Reference,
+    ReferenceSource,
+    WindSample,
+)
+from sailnmpc.environment.current import CurrentModel
+from sailnmpc.environment.waves import IrregularSea
 from sailnmpc.environment.wind import WindModel
 from sailnmpc.model.plant import Plant
 from sailnmpc.sim.log import Log, Outcome, Result
@@ -35,6 +45,8 @@ class Setup:
     controller: Controller | None
     duration_s: float
     initial_state: np.ndarray
+    current: CurrentModel | None = None
+    waves: IrregularSea | None = None
 
     @property
     def sample_time_s(self) -> float:
@@ -49,10 +61,12 @@ class Episode:
     """One run of a :class:`Setup` advanced one control sample at a time.
 
     After :meth:`reset` (and after each :meth:`advance` that did not end the run) ``state``
-    is the 10-entry state at ``t = k T`` and ``wind`` / ``ref`` are that sample's
-    ``wind.at(t)`` and ``reference(t, state, wind)``. :meth:`advance` clips the commanded
+    is the 10-entry state at ``t = k T`` and ``wind`` / ``current`` / ``ref`` are that
+    sample's ``wind.at(t)``, ``current.at(t)`` (None without a current) and
+    ``reference(t, state, wind, current)``. :meth:`advance` clips the commanded
     rates (rad/s) with the plant's limits (``rates`` keeps them), records the sample into
-    ``log`` if one is given, integrates the plant over the sample and checks the new state:
+    ``log`` if one is given, integrates the plant over the sample (with the wave loads at the
+    boat's position, none without waves: the plant's input only) and checks the new state:
     non-finite (:attr:`Outcome.DIVERGED`) or ``|roll| > plant.capsize_rad``
     (:attr:`Outcome.CAPSIZED`) ends the run (``outcome``, ``termination``); ``done`` is also
     true after the last of ``setup.steps`` samples. The next sample's wind and reference are
@@ -86,7 +100,9 @@ class Episode:
     def _sense(self) -> None:
         t = self.k * self._dt
         self.wind: WindSample = self.setup.wind.at(t)
-        self.ref: Reference = self.setup.reference(t, self.state, self.wind)
+        sea = self.setup.current
+        self.current: CurrentSample | None = None if sea is None else sea.at(t)
+        self.ref: Reference = self.setup.reference(t, self.state, self.wind, self.current)
 
     def advance(self, rates_radps: np.ndarray, cmd: Command | None = None) -> None:
         """Apply ``rates_radps`` ``[omega_s, omega_r]`` over the current sample (``cmd``:
@@ -96,7 +112,9 @@ class Episode:
         self.rates = rates
         if self.log is not None:
             self.log.record(self.k, t, x, rates, self.ref, self.wind, cmd or Command(rates))
-        x = plant.step(x, rates, self.wind)
+        waves = self.setup.waves
+        loads = None if waves is None else waves.loads(t, x[S.X], x[S.Y], x[S.PSI], plant.boat)
+        x = plant.step(x, rates, self.wind, self.current, loads)
         self.state = x
         self.k += 1
         if not np.isfinite(x).all():
@@ -117,9 +135,9 @@ class Episode:
 def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -> Result:
     """Run the closed loop for ``setup.duration_s`` seconds.
 
-    At each sample ``k`` (``t = k T``): ``wind.at(t)``, ``reference(t, x, wind)``,
-    ``controller(t, x, ref, wind)``, then the plant integrates one sample with the limited
-    rates, and the log records row ``k`` (:class:`Episode`). The run ends early when the new
+    At each sample ``k`` (``t = k T``): ``wind.at(t)``, ``current.at(t)``,
+    ``reference(t, x, wind, current)``, ``controller(t, x, ref, wind, current)``, then the
+    plant integrates one sample with the limited rates (and the wave loads), and the log records row ``k`` (:class:`Episode`). The run ends early when the new
     state is non-finite (:attr:`Outcome.DIVERGED`) or its roll exceeds the plant's
     ``capsize_rad`` (:attr:`Outcome.CAPSIZED`); ``Result.outcome`` says which and
     ``Result.termination`` gives the reason in words. ``progress(k, log)`` is called after
@@ -134,7 +152,7 @@ def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -
     start = time.perf_counter()
     while not episode.done:
         k = episode.k
-        cmd = controller(episode.t, episode.state, episode.ref, episode.wind)
+        cmd = controller(episode.t, episode.state, episode.ref, episode.wind, episode.current)
         episode.advance(cmd.rates_radps, cmd)
         if progress is not None:
             progress(k, log)

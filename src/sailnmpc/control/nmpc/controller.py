@@ -39,7 +39,7 @@ from sailnmpc.control.nmpc.transcription import Transcription
 from sailnmpc.core.angles import heading_reference, in_no_go, wrap_angle
 from sailnmpc.core.state import CONTROL_STATE, N_INPUT, S, control_index
 from sailnmpc.core.status import SolveStatus
-from sailnmpc.core.types import Command, Reference, WindSample
+from sailnmpc.core.types import Command, CurrentSample, Reference, WindSample
 from sailnmpc.model.params import BoatParams, Limits
 
 
@@ -143,8 +143,15 @@ class NmpcController:
         self.sail_side.reset()
         self.sail_plan = IDLE
 
-    def parameters(self, state: np.ndarray, ref: Reference, wind: WindSample) -> np.ndarray:
-        """The NLP parameter vector ``p`` for one sample (spec [A11], [A13], 4.1)."""
+    def parameters(
+        self,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> np.ndarray:
+        """The NLP parameter vector ``p`` for one sample (spec [A11], [A13], 4.1); the
+        current (None: none) is frozen over the horizon like the wind."""
         state = np.asarray(state, dtype=float).ravel()
         x0 = state[list(CONTROL_STATE)]
         psi = float(state[S.PSI])
@@ -163,9 +170,17 @@ class NmpcController:
             nogo_on,
             plan.weight,
             plan.target_rad,
+            (0.0, 0.0) if current is None else (current.north_mps, current.east_mps),
         )
 
-    def __call__(self, t: float, state: np.ndarray, ref: Reference, wind: WindSample) -> Command:
+    def __call__(
+        self,
+        t: float,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> Command:
         """Solve the NMPC for the sample starting at ``t`` (s); returns rates (rad/s)."""
         tr = self.transcription
         if self.last_plan is None:
@@ -173,8 +188,10 @@ class NmpcController:
         else:  # terminal sail angle and surge speed of the last plan
             end = self.last_plan[0][-1]
             planned = (float(end[control_index(S.DS)]), float(end[control_index(S.U)]))
-        self.sail_plan = self.sail_side(state, ref, wind.speed_mps, wind.from_rad, *planned)
-        p = self.parameters(state, ref, wind)
+        self.sail_plan = self.sail_side(
+            state, ref, wind.speed_mps, wind.from_rad, *planned, current=current
+        )
+        p = self.parameters(state, ref, wind, current)
         if self._plan is None:
             guess = tr.initial_guess(p)
             lam_g = lam_x = None

@@ -111,6 +111,10 @@ class Param(IntEnum):
     #: w = 0, and IPOPT's parametric multipliers came out NaN on every solve.
     SAIL_PULL_ROOT_WEIGHT = N_CTRL_STATE + 5
     SAIL_PULL_TO = N_CTRL_STATE + 6  #: the sail angle it pulls to (rad)
+    #: the current's velocity over ground (m/s, towards north / east), frozen over the horizon
+    #: like the wind; it enters the model through the apparent wind (0: no current)
+    CURRENT_NORTH = N_CTRL_STATE + 7
+    CURRENT_EAST = N_CTRL_STATE + 8
 
 
 #: the measured 8-state x0 = [u, v, p, r, phi, psi, delta_s, delta_r] at the start of ``p``
@@ -134,6 +138,8 @@ class NlpParameters:
         Measured 8-state (see :data:`X0`).
     u_d, psi_ref, wind_speed, wind_from, nogo_on, sail_pull_root_weight, sail_pull_to : float
         See :class:`Param` (no sail pull by default).
+    current_north, current_east : float
+        See :class:`Param` (no current by default).
     """
 
     x0: np.ndarray
@@ -144,6 +150,8 @@ class NlpParameters:
     nogo_on: float
     sail_pull_root_weight: float = 0.0
     sail_pull_to: float = 0.0
+    current_north: float = 0.0
+    current_east: float = 0.0
 
     def pack(self) -> np.ndarray:
         """The parameter vector ``p`` (length :data:`N_PARAM`)."""
@@ -157,6 +165,7 @@ class NlpParameters:
         p[Param.NOGO_ON] = self.nogo_on
         p[Param.SAIL_PULL_ROOT_WEIGHT] = self.sail_pull_root_weight
         p[Param.SAIL_PULL_TO] = self.sail_pull_to
+        p[Param.CURRENT_NORTH], p[Param.CURRENT_EAST] = self.current_north, self.current_east
         return p
 
     @classmethod
@@ -174,4 +183,6 @@ class NlpParameters:
             nogo_on=float(p[Param.NOGO_ON]),
             sail_pull_root_weight=float(p[Param.SAIL_PULL_ROOT_WEIGHT]),
             sail_pull_to=float(p[Param.SAIL_PULL_TO]),
+            current_north=float(p[Param.CURRENT_NORTH]),
+            current_east=float(p[Param.CURRENT_EAST]),
         )

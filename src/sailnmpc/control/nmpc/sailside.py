@@ -55,7 +55,7 @@ import numpy as np
 from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Reference
+from sailnmpc.core.types import CurrentSample, Reference
 from sailnmpc.model.dynamics import apparent_wind
 from sailnmpc.model.params import BoatParams
 
@@ -68,22 +68,44 @@ class _FloatMath:
     sqrt = staticmethod(math.sqrt)
 
 
+def _current(current: CurrentSample | None) -> tuple[float, float] | None:
+    return None if current is None else (current.north_mps, current.east_mps)
+
+
 def apparent_wind_angle(
-    state: np.ndarray, wind_speed: float, wind_from: float, bp: BoatParams
+    state: np.ndarray,
+    wind_speed: float,
+    wind_from: float,
+    bp: BoatParams,
+    current: CurrentSample | None = None,
 ) -> float:
-    """Apparent-wind angle ``beta`` (rad, 0 head-on, negative from port) of a 10-entry state."""
+    """Apparent-wind angle ``beta`` (rad, 0 head-on, negative from port) of a 10-entry state
+    (in the current, None: none)."""
     u, v, p, r, phi, psi = (float(state[i]) for i in (S.U, S.V, S.P, S.R, S.PHI, S.PSI))
-    a_x, a_y = apparent_wind(_FloatMath, (u, v, p, r), phi, psi, wind_speed, wind_from, bp)
+    cur = _current(current)
+    a_x, a_y = apparent_wind(_FloatMath, (u, v, p, r), phi, psi, wind_speed, wind_from, bp, cur)
     return math.atan2(a_y, a_x)
 
 
 def steady_apparent_wind_angle(
-    heading_rad: float, u_mps: float, wind_speed: float, wind_from: float, bp: BoatParams
+    heading_rad: float,
+    u_mps: float,
+    wind_speed: float,
+    wind_from: float,
+    bp: BoatParams,
+    current: CurrentSample | None = None,
 ) -> float:
     """Apparent-wind angle ``beta`` (rad) of steady, upright sailing at ``heading_rad`` and
     surge speed ``u_mps`` (no sway, roll or turn; :func:`apparent_wind` with those values)."""
     a_x, a_y = apparent_wind(
-        _FloatMath, (u_mps, 0.0, 0.0, 0.0), 0.0, heading_rad, wind_speed, wind_from, bp
+        _FloatMath,
+        (u_mps, 0.0, 0.0, 0.0),
+        0.0,
+        heading_rad,
+        wind_speed,
+        wind_from,
+        bp,
+        _current(current),
     )
     return math.atan2(a_y, a_x)
 
@@ -215,22 +237,24 @@ class SailSide:
         wind_from: float,
         planned_sail_rad: float,
         planned_u_mps: float,
+        current: CurrentSample | None = None,
     ) -> SailPlan:
         """The :class:`SailPlan` of this sample (:data:`IDLE` when there is no trap).
 
         ``planned_sail_rad`` and ``planned_u_mps`` are the terminal sail angle and surge
-        speed of the NMPC's last plan (the current ones when there is none).
+        speed of the NMPC's last plan (the current ones when there is none); ``current``
+        the water current (None: none).
         """
         s = self.settings
         if not s.enabled:
             return IDLE
         beta_ref = steady_apparent_wind_angle(
-            ref.psi_rad, ref.u_mps, wind_speed, wind_from, self.boat
+            ref.psi_rad, ref.u_mps, wind_speed, wind_from, self.boat, current
         )
         lee = 1 if beta_ref > 0.0 else -1  # leeward side of the wing on the commanded course
         ds = float(state[S.DS])
         psi = float(state[S.PSI])
-        beta = apparent_wind_angle(state, wind_speed, wind_from, self.boat)
+        beta = apparent_wind_angle(state, wind_speed, wind_from, self.boat, current)
         same_side = (beta > 0.0) == (beta_ref > 0.0)  # not in the middle of a tack or gybe
         if self.phase == Phase.IDLE:
             c = math.cos(beta_ref)

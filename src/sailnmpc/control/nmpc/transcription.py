@@ -16,10 +16,11 @@ rad/s, rad, rad, rad, rad), ``U_k = [omega_s, omega_r]`` (rad/s) and ``S_k = [xi
 xi_nogo] >= 0`` the slacks of the soft constraints of stage ``k`` (m/s, rad, and
 dimensionless for the cosine no-go form).
 
-Parameter vector ``p`` (13 entries, named by :class:`~.problem.NlpParameters`)::
+Parameter vector ``p`` (17 entries, named by :class:`~.problem.NlpParameters`)::
 
     [x0 (8), u_d (m/s), psi_ref (rad, already unwrapped near x0's psi, spec [A11]),
-     wind_speed (m/s), wind_from (rad), nogo_on (0 or 1, spec [A13])]
+     wind_speed (m/s), wind_from (rad), nogo_on (0 or 1, spec [A13]),
+     sail_pull_root_weight, sail_pull_to (rad), current_north, current_east (m/s)]
 
 Constraint vector ``g`` (stage-wise)::
 
@@ -61,19 +62,27 @@ _IX_PSI = control_index(S.PSI)
 
 
 def discrete_step(
-    f: ca.Function, x: ca.SX, w: ca.SX, vw: ca.SX, dw: ca.SX, dt: float, integrator: Integrator
+    f: ca.Function,
+    x: ca.SX,
+    w: ca.SX,
+    vw: ca.SX,
+    dw: ca.SX,
+    cur: ca.SX,
+    dt: float,
+    integrator: Integrator,
 ) -> ca.SX:
-    """One prediction step X_{k+1} = F(X_k, U_k) of length ``dt`` (s).
+    """One prediction step X_{k+1} = F(X_k, U_k) of length ``dt`` (s) in the wind
+    ``(vw, dw)`` and the current ``cur`` = (c_n, c_e) (m/s).
 
     ``"euler"`` is the paper's X(k+1) = X(k) + T f(X(k), u(k)) (Section 3.2.3, spec 4.1);
     ``"rk4"`` is one classical Runge-Kutta step under a zero-order hold on ``w``.
     """
     if integrator is Integrator.EULER:
-        return x + dt * f(x, w, vw, dw)
-    k1 = f(x, w, vw, dw)
-    k2 = f(x + 0.5 * dt * k1, w, vw, dw)
-    k3 = f(x + 0.5 * dt * k2, w, vw, dw)
-    k4 = f(x + dt * k3, w, vw, dw)
+        return x + dt * f(x, w, vw, dw, cur)
+    k1 = f(x, w, vw, dw, cur)
+    k2 = f(x + 0.5 * dt * k1, w, vw, dw, cur)
+    k3 = f(x + 0.5 * dt * k2, w, vw, dw, cur)
+    k4 = f(x + dt * k3, w, vw, dw, cur)
     return x + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
@@ -110,7 +119,8 @@ class Transcription:
         Integer index arrays of shape (N+1, 8), (N, 2) and (N+1, 3) into ``w``
         (row 0 of ``idx_s`` is -1: stage 0 has no slacks).
     step : casadi.Function
-        ``F(x, w, wind_speed, wind_from) -> x_next``, the prediction step.
+        ``F(x, w, wind_speed, wind_from, current) -> x_next``, the prediction step
+        (``current`` = (c_n, c_e), m/s).
     """
 
     def __init__(self, boat: BoatParams, limits: Limits, problem: NmpcProblem) -> None:
@@ -125,13 +135,17 @@ class Transcription:
         f = casadi_rhs(boat, control_state=True)
         xs, ws = ca.SX.sym("x", nx), ca.SX.sym("w", nu)
         vws, dws = ca.SX.sym("wind_speed"), ca.SX.sym("wind_from")
-        x_next = discrete_step(f, xs, ws, vws, dws, settings.sample_time_s, settings.integrator)
-        self.step = ca.Function("F", [xs, ws, vws, dws], [x_next])
+        cs = ca.SX.sym("current", 2)
+        x_next = discrete_step(
+            f, xs, ws, vws, dws, cs, settings.sample_time_s, settings.integrator
+        )
+        self.step = ca.Function("F", [xs, ws, vws, dws, cs], [x_next])
         self._step_buf = BufferedFunction(self.step)  # the same Function, no per-call overhead
 
         p = ca.SX.sym("p", N_PARAM)
         x0, u_d, psi_ref = p[X0.start : X0.stop], p[Param.U_D], p[Param.PSI_REF]
         vw, dw, nogo_on = p[Param.WIND_SPEED], p[Param.WIND_FROM], p[Param.NOGO_ON]
+        cur = ca.vertcat(p[Param.CURRENT_NORTH], p[Param.CURRENT_EAST])
         x_ref = ca.vertcat(u_d, 0, 0, 0, 0, psi_ref, 0, 0)
 
         # ---- decision vector, stage-wise ----
@@ -188,7 +202,7 @@ class Transcription:
         ubg = [np.zeros(nx)]
         for k in range(n):
             xn, sn = xk_list[k + 1], sk_list[k + 1]
-            g.append(self.step(xk_list[k], uk_list[k], vw, dw) - xn)
+            g.append(self.step(xk_list[k], uk_list[k], vw, dw, cur) - xn)
             lbg.append(np.zeros(nx))
             ubg.append(np.zeros(nx))
             u_k, phi_k, psi_k = xn[_IX_U], xn[_IX_PHI], xn[_IX_PSI]
@@ -258,11 +272,13 @@ class Transcription:
         nogo_on: float,
         sail_pull_weight: float = 0.0,
         sail_pull_to: float = 0.0,
+        current: tuple[float, float] = (0.0, 0.0),
     ) -> np.ndarray:
-        """Pack the parameter vector ``p`` (:class:`~.problem.NlpParameters`; SI, rad)."""
+        """Pack the parameter vector ``p`` (:class:`~.problem.NlpParameters`; SI, rad;
+        ``current`` = (c_n, c_e), m/s)."""
         root_w = math.sqrt(sail_pull_weight)  # the NLP takes sqrt(w) (see Param)
         return NlpParameters(
-            x0, u_d, psi_ref, wind_speed, wind_from, nogo_on, root_w, sail_pull_to
+            x0, u_d, psi_ref, wind_speed, wind_from, nogo_on, root_w, sail_pull_to, *current
         ).pack()
 
     def pack(self, xs: np.ndarray, us: np.ndarray, slacks: np.ndarray | None = None) -> np.ndarray:
@@ -302,6 +318,7 @@ class Transcription:
         f.inputs[1][:] = u
         f.inputs[2][0] = p[Param.WIND_SPEED]
         f.inputs[3][0] = p[Param.WIND_FROM]
+        f.inputs[4][0], f.inputs[4][1] = p[Param.CURRENT_NORTH], p[Param.CURRENT_EAST]
         f()
         return f.outputs[0].copy()
 
