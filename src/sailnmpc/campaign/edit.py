@@ -152,7 +152,8 @@ def _wrap_deg(a: float) -> float:
 
 
 def rotate_data(data: dict[str, Any], angle_deg: float, source: str) -> None:
-    """Turn the scenario (in place) by ``angle_deg`` clockwise about the origin."""
+    """Turn the scenario (in place) by ``angle_deg`` clockwise about the origin (the wind, a
+    current and the waves with it)."""
     if angle_deg % 360.0 == 0.0:
         return
     c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
@@ -166,6 +167,13 @@ def rotate_data(data: dict[str, Any], angle_deg: float, source: str) -> None:
         raise ScenarioError(f"{source}: wind: a csv wind cannot be rotated")
     wind["from_deg"] = _wrap_deg(wind.get("from_deg", 0.0) + angle_deg)
     data["wind"] = wind
+    current = data.get("current")
+    if current is not None:  # where the water flows to turns with the rest
+        if current.get("kind") == "csv":
+            raise ScenarioError(f"{source}: current: a csv current cannot be rotated")
+        current["towards_deg"] = _wrap_deg(current.get("towards_deg", 0.0) + angle_deg)
+    if data.get("waves") is not None:
+        data["waves"]["from_deg"] = _wrap_deg(data["waves"].get("from_deg", 0.0) + angle_deg)
     initial = data.setdefault("initial", {})
     initial["heading_deg"] = _wrap_deg(initial.get("heading_deg", 0.0) + angle_deg)
     turn_xy(initial, "x_m", "y_m")

@@ -82,7 +82,7 @@ class LinearMpcController:
         self.horizon = n
 
         # Jacobians of the 8-state model at (x, w = 0): f, A, B (spec 7.1)
-        f = casadi_rhs(boat, control_state=True)
+        f = casadi_rhs(boat, control_state=True, current=True)
         xs, ws = ca.SX.sym("x", _NX), ca.SX.sym("w", _NU)
         vw, dw = ca.SX.sym("wind_speed"), ca.SX.sym("wind_from")
         cur = ca.SX.sym("current", 2)

@@ -60,6 +60,11 @@ class ReducedTarget:
         The mean current the reach over ground was computed for (m/s, rad; 0: none,
         :func:`~sailnmpc.guidance.set_drift.reach_over_ground`). A reach of 0 is a course
         the boat cannot make good at all: the current sets it back faster than it sails.
+    too_slow : bool
+        The reference speed is *below* the slowest the boat can sail along the course with its
+        wing fully eased (``reachable_mps``; a current setting it to windward makes it bear
+        away, :func:`~sailnmpc.guidance.set_drift.slowest_over_ground`); ``target_mps`` is
+        then above the request.
     """
 
     what: str
@@ -72,19 +77,27 @@ class ReducedTarget:
     wind_from_rad: float
     current_mps: float = 0.0
     current_towards_rad: float = 0.0
+    too_slow: bool = False
 
     @property
     def unreachable(self) -> bool:
         """True when the course cannot be made good at all (reach 0)."""
-        return self.reachable_mps <= 0.0
+        return self.reachable_mps <= 0.0 and not self.too_slow
 
     def notice(self) -> str:
         """One line for the run's warnings."""
         how = "by tacking" if self.upwind else "on that course"
         if self.current_mps > 0.0:
             how += (
-                f" against a current of {self.current_mps:.3g} m/s towards "
+                f" in a current of {self.current_mps:.3g} m/s towards "
                 f"{math.degrees(self.current_towards_rad) % 360.0:.0f} deg"
+            )
+        if self.too_slow:
+            return (
+                f"{self.what} = {self.requested_mps:g} m/s is below the slowest the boat can "
+                f"sail with its wing eased {how} in {self.wind_speed_mps:.3g} m/s of wind from "
+                f"{math.degrees(self.wind_from_rad) % 360.0:.0f} deg "
+                f"({self.reachable_mps:.3f} m/s): tracking {self.target_mps:.3f} m/s instead"
             )
         if self.unreachable:
             return (
@@ -116,6 +129,7 @@ class ReducedTarget:
                 "current_mps": round(self.current_mps, 6),
                 "current_towards_deg": round(math.degrees(self.current_towards_rad), 6),
                 "unreachable": self.unreachable,
+                "too_slow": self.too_slow,
             }
             if self.current_mps > 0.0
             else {}

@@ -33,7 +33,12 @@ from sailnmpc.guidance.los import (
     los_heading,
     side,
 )
-from sailnmpc.guidance.set_drift import along_across, reach_over_ground, water_track
+from sailnmpc.guidance.set_drift import (
+    along_across,
+    crab_angle,
+    reach_over_ground,
+    water_track,
+)
 from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
 from sailnmpc.guidance.zigzag import (
     ZigzagStateMachine,
@@ -245,8 +250,11 @@ class TrajectoryGuidance:
             speed, psi_d = cmd.speed_mps, cmd.heading_rad
             clipped = cmd.clipped
             if cur is not None:  # through the water: make good course psi_d + beta
-                set_rad, speed = water_track(psi_d + beta, speed, cur, p.u_min_mps)
-                psi_d, clip2 = clip_no_go(psi_d + set_rad, psi_a, psi_tw, p)
+                course = psi_d + beta
+                _, speed = water_track(course, speed, cur, p.u_min_mps)
+                v_water = max(math.hypot(u, v * math.cos(phi)), p.u_min_mps)
+                crab = crab_angle(course, v_water, cur)
+                psi_d, clip2 = clip_no_go(psi_d + crab, psi_a, psi_tw, p)
                 psi_d, clipped = wrap_angle(psi_d), clipped or clip2
             mode, saturated, tacking = self.MODE_LOS, cmd.saturated, False
 

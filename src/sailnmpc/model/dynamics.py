@@ -320,28 +320,35 @@ def control_rhs(
 
 
 def casadi_rhs(
-    bp: BoatParams, *, control_state: bool = False, disturbance: bool = False
+    bp: BoatParams,
+    *,
+    control_state: bool = False,
+    current: bool = False,
+    disturbance: bool = False,
 ) -> ca.Function:
-    """Build ``f(x, w, wind_speed, wind_from, current) -> xdot`` as a CasADi SX Function;
-    ``current`` is the 2-vector ``(c_n, c_e)`` (m/s).
+    """Build ``f(x, w, wind_speed, wind_from) -> xdot`` as a CasADi SX Function.
 
-    ``control_state=True`` gives the 8-state NMPC model, otherwise the 10-state plant model;
-    ``disturbance=True`` (plant only) adds a sixth input ``tau`` = (sway N, roll N m, yaw N m).
+    ``control_state=True`` gives the 8-state NMPC model, otherwise the 10-state plant model.
+    ``current=True`` adds an input ``current`` = (c_n, c_e) (m/s); ``disturbance=True``
+    (plant only) an input ``tau`` = external (sway N, roll N m, yaw N m), in that order.
     """
     n = N_CTRL_STATE if control_state else N_SIM_STATE
     x = ca.SX.sym("x", n)
     w = ca.SX.sym("w", N_INPUT)
     vw = ca.SX.sym("wind_speed")
     dw = ca.SX.sym("wind_from")
-    cur = ca.SX.sym("current", 2)
     xs = [x[i] for i in range(n)]
-    args, names = [x, w, vw, dw, cur], ["x", "w", "wind_speed", "wind_from", "current"]
+    args, names = [x, w, vw, dw], ["x", "w", "wind_speed", "wind_from"]
+    flow = None
+    if current:
+        cur = ca.SX.sym("current", 2)
+        args, names, flow = [*args, cur], [*names, "current"], (cur[0], cur[1])
     if control_state:
-        xdot = control_rhs(CasadiMath, xs, [w[0], w[1]], vw, dw, bp, (cur[0], cur[1]))
+        xdot = control_rhs(CasadiMath, xs, [w[0], w[1]], vw, dw, bp, flow)
     else:
-        tau = ca.SX.sym("tau", 3) if disturbance else None
-        dist = None if tau is None else (tau[0], tau[1], tau[2])
-        xdot = rhs(CasadiMath, xs, [w[0], w[1]], vw, dw, bp, (cur[0], cur[1]), dist)
-        if tau is not None:
-            args, names = [*args, tau], [*names, "tau"]
+        dist = None
+        if disturbance:
+            tau = ca.SX.sym("tau", 3)
+            args, names, dist = [*args, tau], [*names, "tau"], (tau[0], tau[1], tau[2])
+        xdot = rhs(CasadiMath, xs, [w[0], w[1]], vw, dw, bp, flow, dist)
     return ca.Function("f", args, [xdot], names, ["xdot"])

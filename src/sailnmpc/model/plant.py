@@ -30,7 +30,7 @@ def build_sample_map(bp: BoatParams, dt: float, substeps: int, method: str = "rk
     """CasADi Function ``F(x, w, wind_speed, wind_from, current, tau) -> x_next`` over one
     sample of ``dt`` seconds with ``substeps`` fixed steps of RK4 (or explicit Euler);
     ``current`` = (c_n, c_e) (m/s), ``tau`` = external (sway N, roll N m, yaw N m)."""
-    f = casadi_rhs(bp, disturbance=True)
+    f = casadi_rhs(bp, current=True, disturbance=True)
     x = ca.SX.sym("x", N_SIM_STATE)
     w = ca.SX.sym("w", N_INPUT)
     vw = ca.SX.sym("wind_speed")

@@ -12,8 +12,14 @@ import numpy as np
 from sailnmpc.core.types import CurrentSample, ReferenceSource, WindSample
 from sailnmpc.environment.current import CurrentModel
 from sailnmpc.environment.wind import WindModel
-from sailnmpc.guidance.feasible import ReducedTarget, close_hauled, reachable_speed
-from sailnmpc.guidance.set_drift import reach_over_ground
+from sailnmpc.core.angles import wrap_angle
+from sailnmpc.guidance.feasible import (
+    ReducedTarget,
+    close_hauled,
+    reachable_speed,
+    tacking_made_good,
+)
+from sailnmpc.guidance.set_drift import along_across, reach_over_ground, slowest_over_ground
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios import schema, sections
 from sailnmpc.scenarios.schema import ScenarioError
@@ -64,6 +70,27 @@ def _board_rad(scen: schema.Scenario, lim: Limits) -> float:
     return lim.no_go_half_rad + math.radians(scen.guidance.overshoot_deg)
 
 
+def _slowest_zigzag(
+    scen: schema.Scenario,
+    lim: Limits,
+    polar: Polar,
+    course: float,
+    wind: WindSample,
+    current: CurrentSample,
+) -> float:
+    """The slowest speed (m/s) the upwind zigzag makes good along ``course`` in the current:
+    its boards never slower than the zigzag speed law's floor
+    (:func:`~sailnmpc.guidance.zigzag.zigzag_speed`), plus the current along the leg."""
+    g = scen.guidance
+    board = _board_rad(scen, lim)
+    u_max = polar.u_max(wind.from_rad + board, wind, cap=lim.u_max_mps, margin=g.polar_margin)
+    floor = max(g.u_min_mps, g.zigzag_speed_floor * u_max, min(g.zigzag_tack_speed_mps, u_max))
+    scale = floor / float(polar.speed_at(board))
+    twa = wrap_angle(course - wind.from_rad)
+    made = g.tack_efficiency * tacking_made_good(polar, twa, board, scale)
+    return max(made + along_across(current, course)[0], 0.0)
+
+
 def reachable_legs(
     scen: schema.Scenario,
     ref: schema.TrajectorySection,
@@ -71,13 +98,17 @@ def reachable_legs(
     polar: Polar,
     wind: WindModel,
     current: CurrentModel | None = None,
+    boat: BoatParams | None = None,
 ) -> tuple[list[tuple[float, float, float]], list[ReducedTarget]]:
     """The legs ``(duration_s, speed_mps, course_rad)`` with every speed beyond the boat's
     reach in the leg's mean wind (and over ground in its mean current) replaced by
     ``guidance.target_fraction`` of that reach
     (:func:`~sailnmpc.guidance.feasible.reachable_speed`), and the replacements made. A leg
     the current makes unreachable (reach 0) is always reported (and tracked at 0 m/s when
-    ``target_fraction > 0``), unless the guidance ignores the current."""
+    ``target_fraction > 0``), unless the guidance ignores the current; a leg slower than the
+    boat can sail in the current with its wing eased (``boat``'s
+    :func:`~sailnmpc.guidance.set_drift.slowest_over_ground`, outside the no-go zone) tracks
+    that speed over 0.9 (the default ``target_fraction``'s margin, the other way) instead."""
     g = scen.guidance
     legs, reduced = [], []
     t = 0.0
@@ -97,9 +128,33 @@ def reachable_legs(
                 g.tack_efficiency,
                 lim.u_max_mps,
             )
+            slow = 0.0
             if mc is not None:
                 reach = reach_over_ground(reach, mc, course)
-            if speed > reach and (g.target_fraction > 0.0 or reach <= 0.0):
+                if upwind:
+                    slow = _slowest_zigzag(scen, lim, polar, course, mw, mc)
+                elif boat is not None:
+                    slow = slowest_over_ground(
+                        course, mc, mw.speed_mps, mw.from_rad, boat, lim.sail_max_rad, reach
+                    )
+            if 0.0 < speed < slow < reach:
+                reduced.append(
+                    ReducedTarget(
+                        f"reference.legs[{i}].speed_mps",
+                        speed,
+                        slow,
+                        min(slow / 0.9, reach),
+                        polar.best_vmg_mps * mw.speed_mps / polar.wind_speed_mps,
+                        upwind,
+                        mw.speed_mps,
+                        mw.from_rad,
+                        mc.speed_mps if mc is not None else 0.0,
+                        math.atan2(mc.east_mps, mc.north_mps) if mc is not None else 0.0,
+                        too_slow=True,
+                    )
+                )
+                speed = reduced[-1].target_mps
+            elif speed > reach and (g.target_fraction > 0.0 or reach <= 0.0):
                 target = g.target_fraction * reach if g.target_fraction > 0.0 else speed
                 reduced.append(
                     ReducedTarget(
@@ -174,7 +229,7 @@ def trajectory_guidance(
     except ValueError as err:
         raise ScenarioError(str(err).splitlines()[0]) from None
     polar = compute_polar(boat, lim, polar_wind_speed(scen))
-    legs, reduced = reachable_legs(scen, ref, lim, polar, wind, current)
+    legs, reduced = reachable_legs(scen, ref, lim, polar, wind, current, boat)
     try:
         trajectory = StraightLegTrajectory(
             [Leg(*leg) for leg in legs], start=(ref.start_x_m, ref.start_y_m)

@@ -132,7 +132,7 @@ class Transcription:
         half = limits.no_go_half_rad if settings.no_go_half_rad is None else settings.no_go_half_rad
         self.no_go_half_rad = float(half)
 
-        f = casadi_rhs(boat, control_state=True)
+        f = casadi_rhs(boat, control_state=True, current=True)
         xs, ws = ca.SX.sym("x", nx), ca.SX.sym("w", nu)
         vws, dws = ca.SX.sym("wind_speed"), ca.SX.sym("wind_from")
         cs = ca.SX.sym("current", 2)
