@@ -87,7 +87,7 @@ def _slowest_zigzag(
     floor = max(g.u_min_mps, g.zigzag_speed_floor * u_max, min(g.zigzag_tack_speed_mps, u_max))
     scale = floor / float(polar.speed_at(board))
     twa = wrap_angle(course - wind.from_rad)
-    made = g.tack_efficiency * tacking_made_good(polar, twa, board, scale)
+    made = tacking_made_good(polar, twa, board, scale)  # no tack losses: the upper estimate
     return max(made + along_across(current, course)[0], 0.0)
 
 
@@ -108,7 +108,8 @@ def reachable_legs(
     ``target_fraction > 0``), unless the guidance ignores the current; a leg slower than the
     boat can sail in the current with its wing eased (``boat``'s
     :func:`~sailnmpc.guidance.set_drift.slowest_over_ground`, outside the no-go zone) tracks
-    that speed over 0.9 (the default ``target_fraction``'s margin, the other way) instead."""
+    that speed over 0.9 (the default ``target_fraction``'s margin, the other way) instead, and
+    so does a leg within that margin of it."""
     g = scen.guidance
     legs, reduced = [], []
     t = 0.0
@@ -137,7 +138,7 @@ def reachable_legs(
                     slow = slowest_over_ground(
                         course, mc, mw.speed_mps, mw.from_rad, boat, lim.sail_max_rad, reach
                     )
-            if 0.0 < speed < slow < reach:
+            if 0.0 < speed < slow / 0.9 and slow < reach:  # within 10 % of the floor
                 reduced.append(
                     ReducedTarget(
                         f"reference.legs[{i}].speed_mps",
