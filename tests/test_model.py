@@ -206,7 +206,9 @@ def test_rk4_fourth_order(bp: BoatParams) -> None:
     w = np.array([0.1, -0.1])
 
     def run(n: int) -> np.ndarray:
-        return np.asarray(build_sample_map(bp, 0.4, n)(x0, w, 12.0, 0.0, [0.0, 0.0], [0.0, 0.0, 0.0])).ravel()
+        return np.asarray(
+            build_sample_map(bp, 0.4, n)(x0, w, 12.0, 0.0, [0.0, 0.0], [0.0, 0.0, 0.0])
+        ).ravel()
 
     ref = run(256)
     errs = [float(np.max(np.abs(run(n) - ref))) for n in (1, 2, 4, 8)]
@@ -215,7 +217,9 @@ def test_rk4_fourth_order(bp: BoatParams) -> None:
 
     # explicit Euler is only first order (ratio ~2)
     def euler(n: int) -> np.ndarray:
-        return np.asarray(build_sample_map(bp, 0.4, n, "euler")(x0, w, 12.0, 0.0, [0.0, 0.0], [0.0, 0.0, 0.0])).ravel()
+        return np.asarray(
+            build_sample_map(bp, 0.4, n, "euler")(x0, w, 12.0, 0.0, [0.0, 0.0], [0.0, 0.0, 0.0])
+        ).ravel()
 
     eul = [float(np.max(np.abs(euler(n) - ref))) for n in (4, 8)]
     assert 1.5 < eul[0] / eul[1] < 2.5

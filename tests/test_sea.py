@@ -15,7 +15,12 @@ from sailnmpc.core.state import N_SIM_STATE, S
 from sailnmpc.core.types import CurrentSample, WindSample
 from sailnmpc.environment.current import ConstantCurrent, CsvCurrent, TidalCurrent
 from sailnmpc.environment.waves import IrregularSea, SeaState, jonswap
-from sailnmpc.guidance.set_drift import reach_over_ground, water_track
+from sailnmpc.guidance.set_drift import (
+    crab_angle,
+    reach_over_ground,
+    slowest_over_ground,
+    water_track,
+)
 from sailnmpc.model.dynamics import NumpyMath, apparent_wind, rhs
 from sailnmpc.model.params import Limits, PlantConfig, seagull
 from sailnmpc.model.plant import Plant
@@ -169,10 +174,29 @@ def test_water_track_makes_good_the_course_over_ground() -> None:
     assert reach_over_ground(1.0, CurrentSample(0.0, 0.5), R(90.0)) == pytest.approx(1.5)
 
 
+def test_crab_angle_holds_the_course_and_the_slowest_speed_rises_to_windward() -> None:
+    cur = CurrentSample(0.2, 0.0)  # towards the north, the wind's from-direction
+    course, speed = R(90.0), 1.3
+    gamma = crab_angle(course, speed, cur)
+    gn = speed * math.cos(course + gamma) + cur.north_mps
+    assert gn == pytest.approx(0.0, abs=1e-12)  # no drift off the line to the east
+    bp, sail_max = seagull(), R(90.0)
+    still = slowest_over_ground(course, CurrentSample(), 12.0, 0.0, bp, sail_max, 3.0)
+    assert still < 0.05  # on a beam reach the eased wing depowers the boat
+    # set to windward the boat bears away to hold the line, where the eased wing still drives:
+    # it cannot sail slower than about 1.1 m/s, more in more wind; set to leeward it can
+    slow = [slowest_over_ground(course, cur, w, 0.0, bp, sail_max, 3.0) for w in (10.0, 12.0)]
+    assert 1.0 < slow[1] < 1.2 and slow[0] < slow[1]
+    lee = slowest_over_ground(course, CurrentSample(-0.2, 0.0), 12.0, 0.0, bp, sail_max, 3.0)
+    assert lee < 0.05
+
+
 def test_current_against_the_course_at_the_boats_speed_is_reported_unreachable() -> None:
     # the leg (east at 1 m/s) in a current of 2 m/s towards the west: faster than the boat
     scen = _scenario(current={"kind": "constant", "speed_mps": 2.0, "towards_deg": 270.0})
-    scen = scen.model_copy(update={"scenario": scen.scenario.model_copy(update={"duration_s": 1.0})})
+    scen = scen.model_copy(
+        update={"scenario": scen.scenario.model_copy(update={"duration_s": 1.0})}
+    )
     result = simulate_scenario(scen)
     summary = summarize(scen, result)
     assert any("unreachable" in w for w in summary["warnings"])

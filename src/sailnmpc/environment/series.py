@@ -82,8 +82,7 @@ class CsvSeries:
                 raise ValueError(f"{where}:{lineno}: speed_mps must be >= 0")
             if v > max_speed_mps:
                 raise ValueError(
-                    f"{where}:{lineno}: speed_mps {v:g} exceeds the limit "
-                    f"of {max_speed_mps:g} m/s"
+                    f"{where}:{lineno}: speed_mps {v:g} exceeds the limit of {max_speed_mps:g} m/s"
                 )
             if rows and t <= rows[-1][0]:
                 raise ValueError(f"{where}:{lineno}: t_s must be strictly increasing")

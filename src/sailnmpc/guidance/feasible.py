@@ -114,8 +114,9 @@ class ReducedTarget:
         )
 
     def to_json_dict(self) -> dict[str, float | str | bool]:
-        """JSON-ready fields (``summary.json`` ``reduced_targets``)."""
-        return {
+        """JSON-ready fields (``summary.json`` ``reduced_targets``; the current's only with
+        one)."""
+        out: dict[str, float | str | bool] = {
             "field": self.what,
             "requested_mps": self.requested_mps,
             "reachable_mps": round(self.reachable_mps, 6),
@@ -124,16 +125,13 @@ class ReducedTarget:
             "upwind": self.upwind,
             "wind_speed_mps": self.wind_speed_mps,
             "wind_from_deg": round(math.degrees(self.wind_from_rad), 6),
-        } | (
-            {
-                "current_mps": round(self.current_mps, 6),
-                "current_towards_deg": round(math.degrees(self.current_towards_rad), 6),
-                "unreachable": self.unreachable,
-                "too_slow": self.too_slow,
-            }
-            if self.current_mps > 0.0
-            else {}
-        )
+        }
+        if self.current_mps > 0.0:
+            out["current_mps"] = round(self.current_mps, 6)
+            out["current_towards_deg"] = round(math.degrees(self.current_towards_rad), 6)
+            out["unreachable"] = self.unreachable
+            out["too_slow"] = self.too_slow
+        return out
 
 
 def made_good(polar: Polar, twa_rad: float, along_rad: float, scale: float = 1.0) -> float:

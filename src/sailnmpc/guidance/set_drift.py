@@ -34,7 +34,10 @@ def along_across(current: CurrentSample, course_rad: float) -> tuple[float, floa
     """The current's components (m/s) along ``course_rad`` and across it (positive to
     starboard of the course)."""
     c, s = math.cos(course_rad), math.sin(course_rad)
-    return current.north_mps * c + current.east_mps * s, current.east_mps * c - current.north_mps * s
+    return (
+        current.north_mps * c + current.east_mps * s,
+        current.east_mps * c - current.north_mps * s,
+    )
 
 
 def water_track(

@@ -284,7 +284,9 @@ def rhs(
         m, (u, v, p, r), phi, psi, state[S.DS], state[S.DR], wind_speed, wind_from, bp, current
     )
     if disturbance is not None:
-        f = Forces(f.surge, f.sway + disturbance[0], f.roll + disturbance[1], f.yaw + disturbance[2])
+        f = Forces(
+            f.surge, f.sway + disturbance[0], f.roll + disturbance[1], f.yaw + disturbance[2]
+        )
     m11 = bp.mass_kg - bp.added_mass_x_kg
     m22 = bp.mass_kg - bp.added_mass_y_kg
     m44 = bp.inertia_xx_kgm2 - bp.added_inertia_roll_kgm2

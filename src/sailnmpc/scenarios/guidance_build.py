@@ -9,10 +9,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.types import CurrentSample, ReferenceSource, WindSample
 from sailnmpc.environment.current import CurrentModel
 from sailnmpc.environment.wind import WindModel
-from sailnmpc.core.angles import wrap_angle
 from sailnmpc.guidance.feasible import (
     ReducedTarget,
     close_hauled,
@@ -49,9 +49,7 @@ def mean_wind(scen: schema.Scenario, wind: WindModel, t0_s: float, t1_s: float) 
     return WindSample(float(np.mean([x.speed_mps for x in samples])), math.atan2(s, c))
 
 
-def mean_current(
-    current: CurrentModel | None, t0_s: float, t1_s: float
-) -> CurrentSample | None:
+def mean_current(current: CurrentModel | None, t0_s: float, t1_s: float) -> CurrentSample | None:
     """The mean current over ``[t0_s, t1_s]`` (sampled every second; None: no current or
     a zero mean)."""
     if current is None:

@@ -61,7 +61,8 @@ CurrentSection = Annotated[
 
 
 @settings_section(
-    SeaState, extra={"seed": (Annotated[int, Field(ge=0)] | None, None)}  # None: the run's
+    SeaState,
+    extra={"seed": (Annotated[int, Field(ge=0)] | None, None)},  # None: the run's
 )
 class WavesSection(CheckedSection):
     """``[waves]``: a seeded irregular sea (:class:`~sailnmpc.environment.waves.SeaState`,

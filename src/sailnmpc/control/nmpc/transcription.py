@@ -136,9 +136,7 @@ class Transcription:
         xs, ws = ca.SX.sym("x", nx), ca.SX.sym("w", nu)
         vws, dws = ca.SX.sym("wind_speed"), ca.SX.sym("wind_from")
         cs = ca.SX.sym("current", 2)
-        x_next = discrete_step(
-            f, xs, ws, vws, dws, cs, settings.sample_time_s, settings.integrator
-        )
+        x_next = discrete_step(f, xs, ws, vws, dws, cs, settings.sample_time_s, settings.integrator)
         self.step = ca.Function("F", [xs, ws, vws, dws, cs], [x_next])
         self._step_buf = BufferedFunction(self.step)  # the same Function, no per-call overhead
 
