@@ -65,6 +65,8 @@ class ReducedTarget:
         wing fully eased (``reachable_mps``; a current setting it to windward makes it bear
         away, :func:`~sailnmpc.guidance.set_drift.slowest_over_ground`); ``target_mps`` is
         then above the request.
+    leg : int
+        The leg's index (-1: not a leg).
     """
 
     what: str
@@ -78,6 +80,7 @@ class ReducedTarget:
     current_mps: float = 0.0
     current_towards_rad: float = 0.0
     too_slow: bool = False
+    leg: int = -1
 
     @property
     def unreachable(self) -> bool:
@@ -110,7 +113,12 @@ class ReducedTarget:
             f"{self.what} = {self.requested_mps:g} m/s is beyond what the boat can make good "
             f"{how} in {self.wind_speed_mps:.3g} m/s of wind from "
             f"{math.degrees(self.wind_from_rad) % 360.0:.0f} deg ({self.reachable_mps:.3f} m/s; "
-            f"best VMG {self.best_vmg_mps:.3f} m/s): tracking {self.target_mps:.3f} m/s instead"
+            f"best VMG {self.best_vmg_mps:.3f} m/s): "
+            + (
+                "tracking it as given (guidance.target_fraction = 0)"
+                if self.target_mps == self.requested_mps
+                else f"tracking {self.target_mps:.3f} m/s instead"
+            )
         )
 
     def to_json_dict(self) -> dict[str, float | str | bool]:

@@ -16,7 +16,7 @@ blind to the current (still-water steering), for comparison.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,6 +99,10 @@ class TrajectoryGuidance:
     reduced_targets : the leg speeds that were beyond the boat's reach and were replaced in
         ``trajectory`` (:class:`~sailnmpc.guidance.feasible.ReducedTarget`), reported once as
         :attr:`notices`.
+    min_speeds : leg index -> the slowest speed over ground (m/s) the boat can sail along that
+        leg in the current (:func:`~sailnmpc.guidance.set_drift.slowest_over_ground`); in a
+        current the LOS speed law never asks for less (a boat ahead of its target that cannot
+        slow down waits for the target to catch up instead of being driven into a broad reach).
 
     Notes
     -----
@@ -118,8 +122,10 @@ class TrajectoryGuidance:
         params: GuidanceParams | None = None,
         speed_limit: Callable[[float, WindSample], float] | None = None,
         reduced_targets: Sequence[ReducedTarget] = (),
+        min_speeds: Mapping[int, float] | None = None,
     ) -> None:
         self.trajectory = trajectory
+        self.min_speeds: dict[int, float] = dict(min_speeds or {})
         self.reduced_targets: tuple[ReducedTarget, ...] = tuple(reduced_targets)
         self.params = params if params is not None else GuidanceParams()
         self.speed_limit = speed_limit if speed_limit is not None else ConstantSpeedLimit(2.0)
@@ -249,6 +255,8 @@ class TrajectoryGuidance:
             cmd = los_guidance(x_e, y_los, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
             speed, psi_d = cmd.speed_mps, cmd.heading_rad
             clipped = cmd.clipped
+            if cur is not None:
+                speed = max(speed, self.min_speeds.get(path.leg, 0.0))
             if cur is not None:  # through the water: make good course psi_d + beta
                 course = psi_d + beta
                 _, speed = water_track(course, speed, cur, p.u_min_mps)

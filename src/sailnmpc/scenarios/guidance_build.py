@@ -101,13 +101,13 @@ def reachable_legs(
     """The legs ``(duration_s, speed_mps, course_rad)`` with every speed beyond the boat's
     reach in the leg's mean wind (and over ground in its mean current) replaced by
     ``guidance.target_fraction`` of that reach
-    (:func:`~sailnmpc.guidance.feasible.reachable_speed`), and the replacements made. A leg
-    the current makes unreachable (reach 0) is always reported (and tracked at 0 m/s when
-    ``target_fraction > 0``), unless the guidance ignores the current; a leg slower than the
-    boat can sail in the current with its wing eased (``boat``'s
-    :func:`~sailnmpc.guidance.set_drift.slowest_over_ground`, outside the no-go zone) tracks
-    that speed over 0.9 (the default ``target_fraction``'s margin, the other way) instead, and
-    so does a leg within that margin of it."""
+    (:func:`~sailnmpc.guidance.feasible.reachable_speed`), and the replacements made. In a
+    current (unless the guidance ignores it) every leg beyond its reach over ground is
+    reported, tracked as given when ``target_fraction = 0`` (a reach of 0: unreachable); a
+    leg slower than, or within 10 % of, the slowest the boat can sail in the current with
+    its wing eased (``boat``'s :func:`~sailnmpc.guidance.set_drift.slowest_over_ground`; an
+    upwind leg: :func:`_slowest_zigzag`) tracks that floor over 0.9 instead (the default
+    ``target_fraction``'s margin, the other way)."""
     g = scen.guidance
     legs, reduced = [], []
     t = 0.0
@@ -150,10 +150,11 @@ def reachable_legs(
                         mc.speed_mps if mc is not None else 0.0,
                         math.atan2(mc.east_mps, mc.north_mps) if mc is not None else 0.0,
                         too_slow=True,
+                        leg=i,
                     )
                 )
                 speed = reduced[-1].target_mps
-            elif speed > reach and (g.target_fraction > 0.0 or reach <= 0.0):
+            elif speed > reach and (g.target_fraction > 0.0 or mc is not None):
                 target = g.target_fraction * reach if g.target_fraction > 0.0 else speed
                 reduced.append(
                     ReducedTarget(
@@ -167,6 +168,7 @@ def reachable_legs(
                         mw.from_rad,
                         0.0 if mc is None else mc.speed_mps,
                         0.0 if mc is None else math.atan2(mc.east_mps, mc.north_mps),
+                        leg=i,
                     )
                 )
                 speed = target
@@ -241,4 +243,7 @@ def trajectory_guidance(
     def speed_limit(heading_rad: float, wind) -> float:  # noqa: ANN001
         return polar.u_max(heading_rad, wind, cap=cap, margin=margin)
 
-    return TrajectoryGuidance(trajectory, params, speed_limit, reduced_targets=reduced)
+    floors = {r.leg: r.reachable_mps for r in reduced if r.too_slow}
+    return TrajectoryGuidance(
+        trajectory, params, speed_limit, reduced_targets=reduced, min_speeds=floors
+    )
