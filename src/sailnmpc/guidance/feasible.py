@@ -152,14 +152,18 @@ def made_good(polar: Polar, twa_rad: float, along_rad: float, scale: float = 1.0
     return u * math.cos(a) - v * math.cos(polar.roll_at(twa_rad)) * math.sin(a)
 
 
-def tacking_made_good(polar: Polar, course_twa_rad: float, board_rad: float, scale: float) -> float:
-    """Speed made good (m/s) along a course ``course_twa_rad`` off the wind by boards at
-    ``+-board_rad`` off the wind, their time shares chosen so that the cross-course velocities
-    cancel (no tack losses)."""
+def tacking_made_good(
+    polar: Polar, course_twa_rad: float, board_rad: float, scale: float, cross_mps: float = 0.0
+) -> float:
+    """Speed made good (m/s) through the water along a course ``course_twa_rad`` off the wind
+    by boards at ``+-board_rad`` off the wind, their time shares chosen so that the
+    cross-course velocities over ground cancel (no tack losses); ``cross_mps`` is a current
+    across the course (m/s, positive to its right), which shifts the shares, not the boards'
+    speed along it."""
     along, cross = [], []
     for twa in (board_rad, -board_rad):
         along.append(made_good(polar, twa, course_twa_rad, scale))
-        cross.append(made_good(polar, twa, course_twa_rad + math.pi / 2, scale))
+        cross.append(made_good(polar, twa, course_twa_rad + math.pi / 2, scale) + cross_mps)
     if cross[0] * cross[1] >= 0.0:  # both boards on one side: the better board alone
         return max(along)
     w = cross[1] / (cross[1] - cross[0])

@@ -129,7 +129,15 @@ def reachable_legs(
             )
             slow = 0.0
             if mc is not None:
-                reach = reach_over_ground(reach, mc, course)
+                c_par, c_perp = along_across(mc, course)
+                if upwind:  # the boards' shares take the cross current, the current adds
+                    twa = wrap_angle(course - mw.from_rad)
+                    scale = max(mw.speed_mps, 0.0) / polar.wind_speed_mps
+                    board = _board_rad(scen, lim)
+                    tacking = tacking_made_good(polar, twa, board, scale, c_perp)
+                    reach = max(min(g.tack_efficiency * tacking, lim.u_max_mps) + c_par, 0.0)
+                else:
+                    reach = reach_over_ground(reach, mc, course)
                 if upwind:
                     slow = _slowest_zigzag(scen, lim, polar, course, mw, mc)
                 elif boat is not None:
