@@ -191,6 +191,19 @@ def test_crab_angle_holds_the_course_and_the_slowest_speed_rises_to_windward() -
     assert lee < 0.05
 
 
+def test_a_cross_current_shifts_the_boards_not_the_upwind_reach() -> None:
+    from sailnmpc.guidance.feasible import tacking_made_good
+    from sailnmpc.model.polar import compute_polar
+
+    polar = compute_polar(seagull(), Limits(), 12.0)
+    still = tacking_made_good(polar, 0.0, R(50.0), 1.0)
+    # dead upwind the two boards make the same speed along the course: a current across it
+    # changes only how long each is sailed
+    assert tacking_made_good(polar, 0.0, R(50.0), 1.0, 0.2) == pytest.approx(still, rel=1e-12)
+    off = tacking_made_good(polar, R(20.0), R(50.0), 1.0)
+    assert tacking_made_good(polar, R(20.0), R(50.0), 1.0, 0.2) != pytest.approx(off)
+
+
 def test_current_against_the_course_at_the_boats_speed_is_reported_unreachable() -> None:
     # the leg (east at 1 m/s) in a current of 2 m/s towards the west: faster than the boat
     scen = _scenario(current={"kind": "constant", "speed_mps": 2.0, "towards_deg": 270.0})
