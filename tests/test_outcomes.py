@@ -116,8 +116,8 @@ def test_a_non_finite_state_is_a_divergence(scenario_file, tmp_path, capsys, mon
 
     real_step = Plant.step
 
-    def step(self, state, rates, wind):
-        nxt = real_step(self, state, rates, wind)
+    def step(self, state, rates, wind, *sea):  # sea: the current and wave loads (optional)
+        nxt = real_step(self, state, rates, wind, *sea)
         return nxt * math.nan if state[0] > 0.6 else nxt
 
     monkeypatch.setattr(Plant, "step", step)
