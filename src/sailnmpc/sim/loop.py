@@ -2,8 +2,8 @@
 wave loads -> plant -> log.
 
 :class:`Episode` advances a run sample by sample (the wind, current and reference of a sample,
-then the wave loads and the plant over it, then the checks that end a run early); :func:`simulate` closes the loop with
-the scenario's controller, and the Gymnasium environments (:mod:`sailnmpc.envs`) with an
+then the wave loads and the plant over it, then the checks that end a run early);
+:func:`simulate` closes the loop with the scenario's controller, and the Gymnasium environments (:mod:`sailnmpc.envs`) with an
 agent's action, so both see the same sequence.
 """
 
@@ -137,11 +137,11 @@ def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -
 
     At each sample ``k`` (``t = k T``): ``wind.at(t)``, ``current.at(t)``,
     ``reference(t, x, wind, current)``, ``controller(t, x, ref, wind, current)``, then the
-    plant integrates one sample with the limited rates (and the wave loads), and the log records row ``k`` (:class:`Episode`). The run ends early when the new
-    state is non-finite (:attr:`Outcome.DIVERGED`) or its roll exceeds the plant's
-    ``capsize_rad`` (:attr:`Outcome.CAPSIZED`); ``Result.outcome`` says which and
-    ``Result.termination`` gives the reason in words. ``progress(k, log)`` is called after
-    each sample if given.
+    plant integrates one sample with the limited rates (and the wave loads), and the log
+    records row ``k`` (:class:`Episode`). The run ends early when the new state is
+    non-finite (:attr:`Outcome.DIVERGED`) or its roll exceeds the plant's ``capsize_rad``
+    (:attr:`Outcome.CAPSIZED`); ``Result.outcome`` says which and ``Result.termination``
+    gives the reason in words. ``progress(k, log)`` is called after each sample if given.
     """
     controller = setup.controller
     if controller is None:
