@@ -3,8 +3,8 @@ wave loads -> plant -> log.
 
 :class:`Episode` advances a run sample by sample (the wind, current and reference of a sample,
 then the wave loads and the plant over it, then the checks that end a run early);
-:func:`simulate` closes the loop with the scenario's controller, and the Gymnasium environments (:mod:`sailnmpc.envs`) with an
-agent's action, so both see the same sequence.
+:func:`simulate` closes the loop with the scenario's controller, and the Gymnasium
+environments (:mod:`sailnmpc.envs`) with an agent's action, so both see the same sequence.
 """
 
 from __future__ import annotations
