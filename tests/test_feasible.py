@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from sailnmpc.api import simulate_scenario, summarize
-from sailnmpc.guidance.feasible import close_hauled, made_good, reachable_speed, tacking_made_good
+from sailnmpc.guidance.feasible import (
+    close_hauled,
+    close_hauled_course,
+    made_good,
+    reachable_speed,
+    tacking_made_good,
+)
 from sailnmpc.model.params import Limits, seagull
 from sailnmpc.model.polar import Polar, compute_polar
 from sailnmpc.scenarios import presets, schema
@@ -47,6 +53,19 @@ def test_reduced_target_is_below_the_best_vmg(polar8: Polar) -> None:
         polar8, R(90.0), 12.0, 0.0, lim.no_go_half_rad, R(50.0), 0.88, 3.0
     )
     assert not upwind and beam == pytest.approx(polar8.speed_at(R(90.0)) * 12.0 / 8.0)
+
+
+def test_close_hauled_course_over_ground_is_the_board_plus_its_leeway(polar8: Polar) -> None:
+    # close-hauled (45 + 5 deg) the velocity (paper Eq. 2) points along that course: nothing is
+    # made good across it; the boat makes leeway, so the course is wider than the boundary
+    board = Limits().no_go_half_rad + R(5.0)
+    cog = close_hauled_course(polar8, board)
+    assert made_good(polar8, board, cog + math.pi / 2) == pytest.approx(0.0, abs=1e-12)
+    assert made_good(polar8, board, cog) > 0.0
+    assert R(60.0) < cog < R(75.0)
+    # a leg between the boundary and that course is reached by tacking
+    reach, upwind = reachable_speed(polar8, R(60.0), 8.0, 0.0, cog, R(50.0), 0.88, 3.0)
+    assert upwind and reach < made_good(polar8, R(50.0), R(60.0))
 
 
 def test_close_hauled_on_the_nearer_tack() -> None:

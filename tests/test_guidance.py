@@ -43,27 +43,35 @@ def laws(**changes: float) -> GuidanceParams:
 
 
 def kinematic_run(legs, wind_from, t_end, start=(0.0, 0.0), psi0=0.0, u0=0.5, leeway=0.0,
-                  rate=10 * DEG, tau_u=3.0, params=None, noise=0.0, seed=0, dt=0.1):  # fmt: skip
+                  rate=10 * DEG, tau_u=3.0, params=None, noise=0.0, seed=0, dt=0.1,
+                  to_leeward=False, close_hauled_course=None):  # fmt: skip
     """Point-mass "boat": heading rate-limited towards psi_d, total speed a first-order lag
-    towards U_d = u_d / cos(beta), constant leeway angle; returns the guidance and a log
-    [t, x_e, y_e, mode, tack, psi]."""
+    towards U_d = u_d / cos(beta), constant leeway angle (with ``to_leeward`` always away
+    from the wind, on either tack); returns the guidance and a log [t, x_e, y_e, mode, tack,
+    psi]."""
     rng = np.random.default_rng(seed)
     params = laws() if params is None else params
-    guid = TrajectoryGuidance(StraightLegTrajectory(legs), params, ConstantSpeedLimit(2.0))
+    guid = TrajectoryGuidance(
+        StraightLegTrajectory(legs), params, ConstantSpeedLimit(2.0),
+        close_hauled_course_rad=close_hauled_course,
+    )  # fmt: skip
     x, y = start
     psi, speed = psi0, u0
     log = np.empty((int(round(t_end / dt)), 6))
     state = np.zeros(10)
     for k in range(log.shape[0]):
         t = k * dt
-        state[:8] = [speed * math.cos(leeway), speed * math.sin(leeway), 0, 0, 0, psi, x, y]
+        drift = leeway
+        if to_leeward:
+            drift = leeway if wrap_angle(psi - wind_from) >= 0.0 else -leeway
+        state[:8] = [speed * math.cos(drift), speed * math.sin(drift), 0, 0, 0, psi, x, y]
         wind = WindSample(12.0, wind_from + noise * rng.uniform(-1.0, 1.0))
         ref = guid(t, state, wind)
         err = wrap_angle(ref.psi_rad - psi)
         psi = wrap_angle(psi + max(-rate * dt, min(rate * dt, err)))
         speed += (ref.u_mps / math.cos(guid.last.beta_rad) - speed) * dt / tau_u
-        x += speed * math.cos(psi + leeway) * dt
-        y += speed * math.sin(psi + leeway) * dt
+        x += speed * math.cos(psi + drift) * dt
+        y += speed * math.sin(psi + drift) * dt
         log[k] = (t, ref.x_e_m, ref.y_e_m, ref.mode, ref.tack, psi)
     return guid, log
 
@@ -257,6 +265,37 @@ def test_los_closed_loop_other_courses(path_deg, wind_deg):
     )
     assert set(log[:, 3]) == {1.0}
     assert np.abs(log[-200:, 1:3]).max() < 0.05
+
+
+@pytest.mark.parametrize(("course_deg", "wind_deg"), [(60.0, 0.0), (-60.0, 0.0), (150.0, 90.0)])
+def test_leeward_of_a_close_reach_tacks_back_to_the_path(course_deg, wind_deg):
+    """A leg 60 deg off the wind with 12 deg leeway: close-hauled at the no-go boundary plus
+    theta (50 deg) the course over ground is 62 deg, wider than the leg. Started 25 m to
+    leeward, the paper's LOS stays clipped and the offset does not close; with
+    ``leeward_tack = "tack"`` the boat tacks onto the windward board, comes back to the path
+    and stays within the corridor."""
+    course = course_deg * DEG
+    s_a = 1.0 if wrap_angle(course - wind_deg * DEG) > 0.0 else -1.0
+    right = course + math.pi / 2  # y_e > 0; leeward is the side s_a
+    start = (25.0 * s_a * math.cos(right), 25.0 * s_a * math.sin(right))
+    lee = {"leeway": 12 * DEG, "to_leeward": True, "psi0": course, "close_hauled_course": 62 * DEG}
+    run = {
+        how: kinematic_run(
+            [(400.0, 1.0, course)],
+            wind_deg * DEG,
+            400.0,
+            start,
+            params=laws(leeward_tack=how),
+            **lee,
+        )
+        for how in ("none", "tack")
+    }
+    _, paper = run["none"]
+    guid, ours = run["tack"]
+    assert set(paper[:, 3]) == {1.0} and s_a * paper[-1000:, 2].min() > 25.0
+    assert 2.0 in set(ours[:, 3]) and ours[-1, 3] == 1.0
+    assert np.abs(ours[-2000:, 2]).max() < laws().corridor_m
+    assert guid.n_tacks >= 1
 
 
 # ---------------------------------------------------------------- zigzag

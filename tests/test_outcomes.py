@@ -218,3 +218,41 @@ def test_reference_and_controller_notices_reach_the_summary(scenario_file):
     summary = sailnmpc.summarize(scen, result)
     assert summary["warnings"] == setup.reference.notices + setup.controller.notices
     assert summary["unsailable"] == []
+
+
+CSV_SETPOINT = """
+[scenario]
+name = "t-csv-nogo"
+duration_s = 20.0
+[wind]
+kind = "csv"
+file = "veer.csv"
+[reference]
+kind = "setpoints"
+schedule = [{ t_s = 0.0, u_mps = 1.0, heading_deg = 20.0 }]
+[controller]
+kind = "pid"
+"""
+
+
+def test_one_no_go_detector_for_the_warning_the_summary_and_the_heading_sailed(scenario_file):
+    """CSV wind from 90 deg at t = 0 that veers to 0 deg within 2 s and stays there: a
+    set-point of 20 deg is 70 deg off the wind at its start but inside the no-go zone of its
+    phase's mean wind (5 deg). One detector decides: ``summary.json`` lists it, the one
+    warning says it is sailed close-hauled, and the schedule sails that heading."""
+    import sailnmpc
+
+    path = scenario_file(CSV_SETPOINT)
+    (path.parent / "veer.csv").write_text("t_s,speed_mps,from_deg\n0,12,90\n2,12,0\n20,12,0\n")
+    scen, base = sailnmpc.load_scenario(path)
+    result = sailnmpc.simulate(scen, base)
+    summary = sailnmpc.summarize(scen, result)
+    (entry,) = summary["unsailable"]
+    assert entry["field"] == "reference.schedule[0].heading_deg"
+    h = math.sqrt(0.5)  # 1-s samples: 90, 45, then 19 x 0 deg, circular mean
+    assert entry["wind_from_deg"] == pytest.approx(math.degrees(math.atan2(1 + h, h + 19)))
+    assert entry["sailed_deg"] == pytest.approx(entry["wind_from_deg"] + 50.0)
+    (line,) = summary["warnings"]
+    assert "sailing close-hauled at" in line and line.startswith(entry["field"])
+    sailed = result.extra["setup"].reference(0.0, np.zeros(10), None)
+    assert math.degrees(sailed.psi_rad) == pytest.approx(entry["sailed_deg"], abs=1e-9)

@@ -95,6 +95,39 @@ def test_supervisor_triggers_only_on_a_held_windward_wing_that_costs_speed() -> 
     assert run(math.pi, 0.7, SAIL_MAX)[1].crossings == 0
 
 
+def test_wing_playing_about_the_centreline_branch_edge_is_moved_to_the_eased_branch() -> None:
+    """Close reach (60 deg, wind from port, 5 deg below the set-point): the wing on the
+    centreline branch (-10 deg, the thrust maximum is near -25 deg) for 2 s, then 1 s just
+    past the branch's edge (-22 deg), and again, as the NMPC trims it in the variable wind:
+    the TRIM phase still starts, when the net time on the branch reaches ``trim_confirm_s``
+    (the count goes down off the branch instead of back to 0: 3 trim_confirm_s - 4 s); a
+    wing that stays past the edge never."""
+    from sailnmpc.control.nmpc.sailside import Phase
+
+    bp = seagull()
+    dt = 0.1
+    psi_d = math.radians(60.0)
+    ref = Reference(u_mps=1.0, psi_rad=psi_d)
+    x = np.zeros(N_SIM_STATE)
+    x[S.U], x[S.PSI] = 1.3, psi_d - math.radians(5.0)
+
+    def first_trim(angles_deg) -> float:
+        side = SailSide(bp, SAIL_MAX, dt)
+        for k, a in enumerate(angles_deg):
+            x[S.DS] = math.radians(a)
+            side(x, ref, 12.0, 0.0, x[S.DS], x[S.U])
+            if side.phase == Phase.TRIM:
+                return k * dt
+        return math.inf
+
+    n = 400
+    playing = [-10.0 if k % 30 < 20 else -22.0 for k in range(n)]
+    confirm = SailSideSettings().trim_confirm_s
+    assert first_trim(playing) == pytest.approx(3.0 * confirm - 4.0, abs=0.25)
+    assert first_trim([-10.0] * n) == pytest.approx(confirm - dt, abs=0.15)
+    assert math.isinf(first_trim([-22.0] * n))
+
+
 def test_wing_ends_leeward_from_a_windward_start() -> None:
     """Beam reach (heading 90 deg, wind from port) started with the wing at +60 deg, on the
     windward side beyond the thrust minimum: the wing ends on the leeward side (negative)
@@ -164,15 +197,7 @@ def test_beam_on_start_with_the_wing_at_zero_keeps_the_roll_bound_after_the_tran
     "heading0",
     [
         0.0,
-        pytest.param(
-            45.0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="issue 14, open: from 45 deg towards 60 deg (variable wind, seed 1) the "
-                "recovery is still settling at 100 s (heading error 4.7 deg at 100 s, 0.92 at "
-                "125 s, 0.07 at 150 s: mean 2.14 deg over 100-150 s)",
-            ),
-        ),
+        45.0,
         90.0,
         135.0,
         180.0,

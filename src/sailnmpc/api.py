@@ -134,26 +134,23 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
 def run_warnings(scen: schema.Scenario, result: Result) -> tuple[list[dict], list[str]]:
     """``(unsailable, warnings)`` of a run for ``summary.json``.
 
-    ``unsailable`` lists the set-points inside the no-go zone
-    (:func:`sailnmpc.scenarios.checks.unsailable_setpoints`); ``warnings`` has one line for
-    each of them that the reference source does not report itself (a set-point sailed
-    close-hauled instead, :mod:`sailnmpc.guidance.feasible`), then the ``notices`` (one-line
-    strings) that the run's reference source and controller gathered, if they have that
-    attribute, then one line counting CasADi's withheld warnings.
+    ``unsailable`` lists the set-points inside the no-go zone, from the one detector
+    (:func:`sailnmpc.scenarios.checks.unsailable_setpoints`, which the set-point schedule
+    also sails by); ``warnings`` has one line for each of them, then the ``notices``
+    (one-line strings) that the run's reference source and controller gathered, if they
+    have that attribute and the line is not there yet (a set-point sailed close-hauled is
+    both), then one line counting CasADi's withheld warnings.
     """
     setup = result.extra.get("setup")
-    unsailable = checks.unsailable_setpoints(scen, setup.wind if setup is not None else None)
+    found = checks.unsailable_setpoints(scen, setup.wind if setup is not None else None)
     notices = [
         str(n)
         for part in ((setup.reference, setup.controller) if setup is not None else ())
         for n in getattr(part, "notices", ())
     ]
-    warnings = [
-        checks.unsailable_warning(e)
-        for e in unsailable
-        if not any(n.startswith(e["field"] + " ") for n in notices)
-    ]
+    warnings = [e.warning() for e in found]  # a set-point sailed close-hauled: also a notice
     warnings += [n for n in dict.fromkeys(notices) if n not in warnings]
+    unsailable = [e.to_json_dict() for e in found]
     casadi_warnings = result.extra.get("casadi_warnings")
     if casadi_warnings is not None and casadi_warnings.count:
         warnings.append(casadi_warnings.summary())

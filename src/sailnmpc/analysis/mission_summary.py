@@ -33,7 +33,8 @@ def course_lower_bound_s(scen: schema.Scenario, result: Result) -> float:
     run's mean wind (the reference's polar if it kept one, else computed here)."""
     from sailnmpc.guidance.feasible import lower_bound_s
     from sailnmpc.scenarios.build import boat_params, limits, wind_model
-    from sailnmpc.scenarios.guidance_build import mean_wind, polar_wind_speed
+    from sailnmpc.scenarios.checks import mean_wind
+    from sailnmpc.scenarios.guidance_build import polar_wind_speed
 
     setup = result.extra.get("setup")
     wind = setup.wind if setup is not None else wind_model(scen, Path("."))

@@ -170,23 +170,42 @@ def tacking_made_good(
     return w * along[0] + (1.0 - w) * along[1]
 
 
+def close_hauled_course(polar: Polar, board_rad: float) -> float:
+    """Angle off the wind (rad, >= ``board_rad``) of the course over ground sailed at the
+    heading ``board_rad`` off the wind (the zigzag's board and the LOS no-go clip,
+    psi_zone / 2 + theta, spec 5.3 and [A16]): that heading plus its leeway in the polar's
+    steady state, ``board + atan2(v cos(phi), u)`` (paper Eq. 2: the earth-frame velocity
+    points ``atan2(v cos(phi), u)`` to leeward of the heading).
+
+    A straight leg closer to the wind than this cannot be regained from leeward by the clipped
+    LOS heading, and is made good by tacking. The angle does not depend on the wind speed in
+    the polar's linear scaling (u and v scale alike).
+    """
+    u = float(polar.speed_at(board_rad))
+    v = float(polar.sway_at(board_rad))
+    leeway = math.atan2(v * math.cos(float(polar.roll_at(board_rad))), u) if u > 0.0 else 0.0
+    return board_rad + max(leeway, 0.0)
+
+
 def reachable_speed(
     polar: Polar,
     course_rad: float,
     wind_speed_mps: float,
     wind_from_rad: float,
-    no_go_half_rad: float,
+    upwind_half_rad: float,
     board_rad: float,
     tack_efficiency: float,
     cap_mps: float,
 ) -> tuple[float, bool]:
     """``(speed, upwind)``: the best speed (m/s) the boat can make good along ``course_rad``
-    in a steady mean wind, and whether the course is inside the no-go zone (module
-    docstring). ``board_rad`` is the zigzag's close-hauled angle off the wind
-    (``psi_zone / 2 + theta``), ``cap_mps`` the absolute speed bound (Table 1)."""
+    in a steady mean wind, and whether the course is sailed by tacking, i.e. lies within
+    ``upwind_half_rad`` of the wind (psi_zone / 2, or the close-hauled course over ground of
+    :func:`close_hauled_course`; module docstring).
+    ``board_rad`` is the zigzag's close-hauled angle off the wind (``psi_zone / 2 + theta``),
+    ``cap_mps`` the absolute speed bound (Table 1)."""
     scale = max(wind_speed_mps, 0.0) / polar.wind_speed_mps
     twa = wrap_angle(course_rad - wind_from_rad)
-    if abs(twa) < no_go_half_rad:
+    if abs(twa) < upwind_half_rad:
         speed = tack_efficiency * tacking_made_good(polar, twa, board_rad, scale)
         return min(max(speed, 0.0), cap_mps), True
     return min(polar.speed_at(twa) * scale, cap_mps), False

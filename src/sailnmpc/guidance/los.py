@@ -85,6 +85,15 @@ class GuidanceParams:
         ground and steers the heading that makes good the LOS course against the current's
         set (:mod:`sailnmpc.guidance.set_drift`); ``True`` makes it blind to the current (it
         then steers as in still water), for comparison.
+    leeward_tack : ``"tack"``: on a leg outside the no-go zone but closer to the wind than the
+        close-hauled course over ground of the polar, a boat at least the corridor
+        ``corridor_m`` to leeward of the path, not closing on it, whose LOS heading is clipped
+        at the no-go boundary (it cannot point high enough to come back: close-hauled it
+        makes leeway, its course over ground is wider than the leg) tacks onto the other board
+        until the
+        predicted cross-track error ``y_e + tack_lead_s dy_e/dt`` is back at the path, and
+        LOS resumes (a deviation, :class:`sailnmpc.guidance.tracking.TrajectoryGuidance`);
+        ``"none"``: the paper (LOS stays clipped, the boat keeps its offset).
     """
 
     lookahead_m: float = setting(3.0, gt=0.0)
@@ -117,11 +126,13 @@ class GuidanceParams:
     tack_efficiency: float = setting(0.88, gt=0.0, le=1.0)
     nogo_setpoints: Literal["close-hauled", "as-given"] = "close-hauled"  # paper "as-given"
     ignore_current: bool = False
+    leeward_tack: Literal["tack", "none"] = "tack"  # paper "none"
 
     def __post_init__(self) -> None:
         choices = {
             "zigzag_entry": ("heading", "los"),
             "nogo_setpoints": ("close-hauled", "as-given"),
+            "leeward_tack": ("tack", "none"),
         }
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)

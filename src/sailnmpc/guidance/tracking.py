@@ -103,14 +103,28 @@ class TrajectoryGuidance:
         leg in the current (:func:`~sailnmpc.guidance.set_drift.slowest_over_ground`); in a
         current the LOS speed law never asks for less (a boat ahead of its target that cannot
         slow down waits for the target to catch up instead of being driven into a broad reach).
+    close_hauled_course_rad : the close-hauled course over ground's angle off the wind (rad,
+        :func:`~sailnmpc.guidance.feasible.close_hauled_course` of the polar): legs closer to
+        the wind than this but outside the no-go zone get the leeward tack below. Default: the
+        no-go half-angle (no such legs).
 
     Notes
     -----
     Mode logic (spec [A18]): on the first call and at every leg change, zigzag is entered iff
     ``|wrap(psi_A - psi_tw)| < half``; within a leg it is entered under the same condition
     and left only when ``|wrap(psi_A - psi_tw)| >= half + zigzag_exit_margin_rad`` (wind
-    shifts). The returned heading is wrapped to (-pi, pi]; controllers apply the shortest-turn
-    unwrapping of [A11]. ``psi_A_dot`` is 0 on straight legs (corner impulses ignored).
+    shifts). With ``leeward_tack = "tack"`` the zigzag is also entered on a leg outside the
+    no-go zone but within ``close_hauled_course_rad`` of the wind (the close-hauled course over
+    ground, the heading at the boundary plus its leeway, is no closer to the wind than the leg,
+    so a clipped LOS cannot climb back to it) when the boat is the corridor d or more to
+    leeward of it, LOS is clipped at the no-go boundary and the boat is not closing on the
+    path (farther off the wind the clipped heading closes on the path, and the other board
+    would sail away from the leg): the entry tack
+    is the leeward board, which is beyond its corridor side, so the zigzag tacks onto the
+    windward board at once, and it is left for LOS when the predicted cross-track error is
+    back at the path. The returned heading is wrapped to (-pi, pi]; controllers apply the
+    shortest-turn unwrapping of [A11]. ``psi_A_dot`` is 0 on straight legs (corner impulses
+    ignored).
     """
 
     MODE_LOS = 1
@@ -123,11 +137,16 @@ class TrajectoryGuidance:
         speed_limit: Callable[[float, WindSample], float] | None = None,
         reduced_targets: Sequence[ReducedTarget] = (),
         min_speeds: Mapping[int, float] | None = None,
+        close_hauled_course_rad: float | None = None,
     ) -> None:
         self.trajectory = trajectory
         self.min_speeds: dict[int, float] = dict(min_speeds or {})
         self.reduced_targets: tuple[ReducedTarget, ...] = tuple(reduced_targets)
         self.params = params if params is not None else GuidanceParams()
+        half = self.params.no_go_half_rad
+        self.close_hauled_course_rad = (
+            half if close_hauled_course_rad is None else max(float(close_hauled_course_rad), half)
+        )
         self.speed_limit = speed_limit if speed_limit is not None else ConstantSpeedLimit(2.0)
         self.zigzag = ZigzagStateMachine(self.params)
         self.reset()
@@ -139,6 +158,7 @@ class TrajectoryGuidance:
         self._wind_c = math.nan
         self._wind_s = math.nan
         self._t_prev = math.nan
+        self._beating_back = False  # zigzag entered to leeward of a leg outside the no-go zone
         self.last: GuidanceDiagnostics | None = None
 
     @property
@@ -222,19 +242,38 @@ class TrajectoryGuidance:
         beta = drift_angle(u, v, phi, p)
         psi_tw = self._wind_direction(t, wind.from_rad)
 
-        zz = self.zigzag
-        new_leg = path.leg != self._leg
-        self._leg = path.leg
-        if zz.active:
-            margin = 0.0 if new_leg else p.zigzag_exit_margin_rad
-            if not zigzag_active_for(psi_a, psi_tw, p, margin):
-                zz.exit()
-        elif zigzag_active_for(psi_a, psi_tw, p):
-            zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
-
         flow = None if cur is None else (cur.north_mps, cur.east_mps)
         _, _, x_dot, y_dot = kinematics(FloatMath, (u, v, p_rate, r_rate), phi, psi, flow)
         y_e_rate = -s * x_dot + c * y_dot  # over ground
+        zz = self.zigzag
+        new_leg = path.leg != self._leg
+        self._leg = path.leg
+        upwind = zigzag_active_for(psi_a, psi_tw, p)
+        leeward = side(wrap_angle(psi_a - psi_tw))  # the side of the path the wind pushes to
+        if zz.active and self._beating_back and not upwind:
+            if new_leg or leeward * (y_e + p.tack_lead_s * y_e_rate) <= 0.0:
+                zz.exit()
+                self._beating_back = False
+        elif zz.active:
+            self._beating_back = False
+            margin = 0.0 if new_leg else p.zigzag_exit_margin_rad
+            if not zigzag_active_for(psi_a, psi_tw, p, margin):
+                zz.exit()
+        elif upwind:
+            zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
+
+        y_los = y_e + p.los_lead_s * y_e_rate
+        cmd = None
+        if not zz.active:
+            u_max = self.speed_limit(psi_a, wind)
+            if cur is not None:  # the reach over ground along the leg
+                u_max = reach_over_ground(u_max, cur, psi_a)
+            cmd = los_guidance(x_e, y_los, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
+            band = abs(wrap_angle(psi_a - psi_tw)) < self.close_hauled_course_rad
+            stuck = band and leeward * y_los >= p.corridor_m and leeward * y_e_rate >= 0.0
+            if p.leeward_tack == "tack" and cmd.clipped and stuck:
+                zz.enter(t, psi, psi_tw, cmd.heading_rad)
+                self._beating_back = True
         if zz.active:
             t_left = self._time_to_corner(t)
             goal = None
@@ -247,12 +286,8 @@ class TrajectoryGuidance:
             speed = zigzag_speed(u_a_water, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
             mode, saturated, clipped, tacking = self.MODE_ZIGZAG, False, False, not zz.tack_complete
         else:
+            assert cmd is not None
             sigma = 0
-            u_max = self.speed_limit(psi_a, wind)
-            if cur is not None:  # the reach over ground along the leg
-                u_max = reach_over_ground(u_max, cur, psi_a)
-            y_los = y_e + p.los_lead_s * y_e_rate
-            cmd = los_guidance(x_e, y_los, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
             speed, psi_d = cmd.speed_mps, cmd.heading_rad
             clipped = cmd.clipped
             if cur is not None:

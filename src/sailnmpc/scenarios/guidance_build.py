@@ -15,13 +15,14 @@ from sailnmpc.environment.current import CurrentModel
 from sailnmpc.environment.wind import WindModel
 from sailnmpc.guidance.feasible import (
     ReducedTarget,
-    close_hauled,
+    close_hauled_course,
     reachable_speed,
     tacking_made_good,
 )
 from sailnmpc.guidance.set_drift import along_across, reach_over_ground, slowest_over_ground
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios import schema, sections
+from sailnmpc.scenarios.checks import mean_wind, unsailable_setpoints
 from sailnmpc.scenarios.schema import ScenarioError
 
 if TYPE_CHECKING:
@@ -33,20 +34,6 @@ def polar_wind_speed(scen: schema.Scenario) -> float:
     w = scen.wind
     speed = getattr(w, "speed_mps", 12.0)
     return speed if speed > 0.5 else 12.0
-
-
-def mean_wind(scen: schema.Scenario, wind: WindModel, t0_s: float, t1_s: float) -> WindSample:
-    """The mean wind over ``[t0_s, t1_s]``: the ``[wind]`` table's speed and direction for
-    constant and paper-variable wind (their noise and sine have zero mean), else the CSV
-    series sampled every second (speed averaged, direction as a circular mean)."""
-    w = scen.wind
-    if isinstance(w, schema.ConstantWindSection | schema.PaperWindSection):
-        return WindSample(w.speed_mps, math.radians(w.from_deg))
-    times = np.arange(t0_s, max(t1_s, t0_s) + 1e-9, 1.0)
-    samples = [wind.at(float(t)) for t in times]
-    c = sum(math.cos(x.from_rad) for x in samples)
-    s = sum(math.sin(x.from_rad) for x in samples)
-    return WindSample(float(np.mean([x.speed_mps for x in samples])), math.atan2(s, c))
 
 
 def mean_current(current: CurrentModel | None, t0_s: float, t1_s: float) -> CurrentSample | None:
@@ -97,6 +84,7 @@ def reachable_legs(
     wind: WindModel,
     current: CurrentModel | None = None,
     boat: BoatParams | None = None,
+    close_hauled_course_rad: float | None = None,
 ) -> tuple[list[tuple[float, float, float]], list[ReducedTarget]]:
     """The legs ``(duration_s, speed_mps, course_rad)`` with every speed beyond the boat's
     reach in the leg's mean wind (and over ground in its mean current) replaced by
@@ -109,6 +97,8 @@ def reachable_legs(
     upwind leg: :func:`_slowest_zigzag`) tracks that floor over 0.9 instead (the default
     ``target_fraction``'s margin, the other way)."""
     g = scen.guidance
+    if close_hauled_course_rad is None:
+        close_hauled_course_rad = close_hauled_course(polar, _board_rad(scen, lim))
     legs, reduced = [], []
     t = 0.0
     for i, leg in enumerate(ref.legs):
@@ -122,7 +112,7 @@ def reachable_legs(
                 course,
                 mw.speed_mps,
                 mw.from_rad,
-                lim.no_go_half_rad,
+                close_hauled_course_rad,
                 _board_rad(scen, lim),
                 g.tack_efficiency,
                 lim.u_max_mps,
@@ -188,32 +178,19 @@ def reachable_legs(
 def setpoint_schedule(
     scen: schema.Scenario, ref: schema.SetpointsSection, lim: Limits, wind: WindModel
 ) -> ReferenceSource:
-    """The set-point schedule; with ``guidance.nogo_setpoints = "close-hauled"`` a heading
-    inside the no-go zone of the mean wind is replaced by the close-hauled heading on the
-    nearer tack (:func:`~sailnmpc.guidance.feasible.close_hauled`), and reported (set-points
-    that start after the run's end are left alone)."""
+    """The set-point schedule; a heading inside the no-go zone of its phase's mean wind is
+    replaced by the close-hauled heading on the nearer tack when
+    ``guidance.nogo_setpoints = "close-hauled"``, and reported (the one detector,
+    :func:`~sailnmpc.scenarios.checks.unsailable_setpoints`)."""
     from sailnmpc.guidance.setpoints import SetpointSchedule
 
-    entries, notices = [], []
-    before = math.radians(scen.initial.heading_deg)  # the heading sailed before each entry
-    ends = [e.t_s for e in ref.schedule[1:]] + [scen.scenario.duration_s]
-    for i, e in enumerate(ref.schedule):
-        psi = math.radians(e.heading_deg)
-        reached = i == 0 or e.t_s < scen.scenario.duration_s
-        if scen.guidance.nogo_setpoints == "close-hauled" and reached:
-            mw = mean_wind(scen, wind, e.t_s, max(ends[i], e.t_s))
-            prefer = 1 if math.sin(before - mw.from_rad) >= 0.0 else -1
-            board = _board_rad(scen, lim)
-            sailed = close_hauled(psi, mw.from_rad, lim.no_go_half_rad, board, prefer)
-            if sailed is not None:
-                notices.append(
-                    f"reference.schedule[{i}].heading_deg = {e.heading_deg:g} deg is inside the "
-                    f"no-go zone of the wind from {math.degrees(mw.from_rad) % 360.0:.0f} deg: "
-                    f"sailing close-hauled at {math.degrees(sailed) % 360.0:.1f} deg instead"
-                )
-                psi = sailed
-        before = psi
-        entries.append((e.t_s, e.u_mps, psi))
+    entries = [(e.t_s, e.u_mps, math.radians(e.heading_deg)) for e in ref.schedule]
+    notices = []
+    for found in unsailable_setpoints(scen, wind):
+        if found.sailed_rad is not None:
+            t_s, u_mps, _ = entries[found.index]
+            entries[found.index] = (t_s, u_mps, found.sailed_rad)
+            notices.append(found.warning())
     return SetpointSchedule(entries, notices=notices)
 
 
@@ -238,7 +215,8 @@ def trajectory_guidance(
     except ValueError as err:
         raise ScenarioError(str(err).splitlines()[0]) from None
     polar = compute_polar(boat, lim, polar_wind_speed(scen))
-    legs, reduced = reachable_legs(scen, ref, lim, polar, wind, current, boat)
+    course_rad = close_hauled_course(polar, _board_rad(scen, lim))
+    legs, reduced = reachable_legs(scen, ref, lim, polar, wind, current, boat, course_rad)
     try:
         trajectory = StraightLegTrajectory(
             [Leg(*leg) for leg in legs], start=(ref.start_x_m, ref.start_y_m)
@@ -253,5 +231,10 @@ def trajectory_guidance(
 
     floors = {r.leg: r.reachable_mps for r in reduced if r.too_slow}
     return TrajectoryGuidance(
-        trajectory, params, speed_limit, reduced_targets=reduced, min_speeds=floors
+        trajectory,
+        params,
+        speed_limit,
+        reduced_targets=reduced,
+        min_speeds=floors,
+        close_hauled_course_rad=course_rad,
     )

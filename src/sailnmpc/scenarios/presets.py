@@ -32,6 +32,7 @@ PAPER: dict[str, dict[str, Any]] = {
         "los_lead_s": 0.0,
         "target_fraction": 0.0,
         "nogo_setpoints": "as-given",
+        "leeward_tack": "none",
     },
     "nmpc": {"P": [5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0]},
 }

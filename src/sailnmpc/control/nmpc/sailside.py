@@ -184,9 +184,10 @@ class SailSide:
 
     def _branch_goal(
         self, state: np.ndarray, ref: Reference, beta_ref: float, lee: int, same_side: bool
-    ) -> float:
-        """Where to move a wing that sits on the centreline branch (or at the leeward stop
-        with too much drive) while the boat misses its set-point; NaN if it does not.
+    ) -> tuple[bool, float]:
+        """``(missed, goal)``: whether the boat misses its set-point (on the commanded side,
+        not in the middle of a turn), and where to move a wing that sits on the centreline
+        branch (or at the leeward stop with too much drive) meanwhile; NaN if it does not.
 
         At a speed below the polar's the steady trims form two branches (spec section 3):
         near the apparent-wind line ``f = beta mod pi`` (small normal force, little heel and
@@ -201,16 +202,16 @@ class SailSide:
         du = float(state[S.U]) - ref.u_mps
         poor = herr > s.trim_heading_rad or abs(du) > s.trim_speed_mps
         if not (same_side and poor and herr <= s.trim_max_heading_rad):
-            return math.nan
+            return False, math.nan
         x = lee * float(state[S.DS])  # > 0: leeward of the centreline
         half = 0.5 * abs(beta_ref)  # thrust maximum, leeward
         if abs(beta_ref) <= 0.5 * math.pi:  # forward of the beam: f = beta, leeward
             feather = abs(beta_ref)
-            return lee * 0.5 * (feather + half) if x < 0.75 * half else math.nan
+            return True, (lee * 0.5 * (feather + half) if x < 0.75 * half else math.nan)
         feather = math.pi - abs(beta_ref)  # aft of the beam: f on the windward side
         if x > -feather:  # centreline branch, or the leeward stop with too much drive
-            return -lee * 0.5 * (feather + self.sail_max_rad)
-        return math.nan
+            return True, -lee * 0.5 * (feather + self.sail_max_rad)
+        return True, math.nan
 
     @staticmethod
     def _held_leeward(beta: float, lee: int) -> float:
@@ -276,9 +277,21 @@ class SailSide:
                 self._enter(Phase.RETURN)
                 return SailPlan(s.return_weight, self._held_leeward(beta, lee))
             self._trap_s = self._trap_s + self.dt if trapped else 0.0
-            goal = self._branch_goal(state, ref, beta_ref, lee, same_side)
-            self._poor_s = self._poor_s + self.dt if not math.isnan(goal) else 0.0
-            if self._poor_s >= s.trim_confirm_s - 1e-9 and self._trap_s <= 0.0:
+            missed, goal = self._branch_goal(state, ref, beta_ref, lee, same_side)
+            # time on the centreline branch while the set-point is missed, counted down (not
+            # reset) while the wing wanders off the branch: a wing that plays about the
+            # branch's edge (the NMPC trims every sample) is caught as well
+            if not missed:
+                self._poor_s = 0.0
+            elif math.isnan(goal):
+                self._poor_s = max(self._poor_s - self.dt, 0.0)
+            else:
+                self._poor_s += self.dt
+            if (
+                not math.isnan(goal)
+                and self._poor_s >= s.trim_confirm_s - 1e-9
+                and self._trap_s <= 0.0
+            ):
                 self.side = lee
                 self.crossings += 1
                 self._goal = goal

@@ -53,7 +53,8 @@ class SailSideSettings:
         the wing on the centreline branch moves it to the eased branch (see
         :meth:`SailSide._branch_goal`).
     trim_confirm_s : float
-        How long (s) that must persist.
+        How long (s) that must persist (net of the time the wing spends off the branch
+        meanwhile: the count goes down, not back to 0, while it is off).
     trim_max_heading_rad : float
         ... with the heading error below this (not in the middle of a turn).
     trim_release_rad : float
