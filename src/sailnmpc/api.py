@@ -117,6 +117,9 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
     score = mission_metrics(scen, result)
     if score is not None:  # a [mission] or a course of marks (issue 16)
         m["score"] = score
+    mission = getattr(reference, "mission_summary", None)
+    if mission is not None:  # waypoint courses and station keeping (issue 16)
+        m["mission"] = mission()
     expanded = scen.model_dump(mode="json")
     if controller is not None:
         expanded["controller"] = controller.model_dump(mode="json")

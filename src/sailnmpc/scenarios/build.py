@@ -100,10 +100,16 @@ def reference_source(
     ref = scen.reference
     if ref is None:
         return _FixedReference()
-    from sailnmpc.scenarios.guidance_build import setpoint_schedule, trajectory_guidance
+    from sailnmpc.scenarios.guidance_build import (
+        mission_guidance,
+        setpoint_schedule,
+        trajectory_guidance,
+    )
 
     if isinstance(ref, schema.SetpointsSection):
         return setpoint_schedule(scen, ref, lim, wind)
+    if isinstance(ref, schema.WaypointsSection | schema.StationSection):
+        return mission_guidance(scen, ref, boat, lim)
     return trajectory_guidance(scen, ref, boat, lim, wind, current)
 
 

@@ -238,3 +238,36 @@ def trajectory_guidance(
         min_speeds=floors,
         close_hauled_course_rad=course_rad,
     )
+
+
+def mission_guidance(
+    scen: schema.Scenario,
+    ref: schema.WaypointsSection | schema.StationSection,
+    boat: BoatParams,
+    lim: Limits,
+) -> ReferenceSource:
+    """The waypoint course or the station keeping of a mission ``[reference]``, steering by
+    the boat's polar in the scenario's mean wind speed (positions placed in the local frame
+    of ``[geography]``, :mod:`sailnmpc.scenarios.geo_schema`)."""
+    from sailnmpc.core.mission import Station
+    from sailnmpc.guidance.station import StationKeeping, StationSettings
+    from sailnmpc.guidance.waypoints import WaypointGuidance, WaypointSettings
+    from sailnmpc.model.polar import compute_polar
+    from sailnmpc.scenarios.geo_schema import local_frame
+
+    polar = compute_polar(boat, lim, polar_wind_speed(scen))
+    frame = local_frame(scen)
+    if isinstance(ref, schema.WaypointsSection):
+        marks = [m.mark(frame) for m in ref.marks]
+        settings = sections.build(WaypointSettings, ref)
+        return WaypointGuidance(marks, polar, lim.no_go_half_rad, settings, lim.u_max_mps)
+    leave = ref.leave.mark(frame) if ref.leave is not None else None
+    station = Station(*ref.centre.local(frame), ref.radius_m, ref.duration_s)
+    return StationKeeping(
+        station,
+        polar,
+        lim.no_go_half_rad,
+        sections.build(StationSettings, ref),
+        lim.u_max_mps,
+        leave,
+    )

@@ -38,6 +38,7 @@ from sailnmpc.scenarios.bounds import (
     check_consistency,
 )
 from sailnmpc.scenarios.geo_schema import GeographySection, MissionSection, check_geography
+from sailnmpc.scenarios.mission_schema import StationSection, WaypointsSection
 from sailnmpc.scenarios.presets import apply_preset
 from sailnmpc.scenarios.sea_schema import CurrentSection, WavesSection
 from sailnmpc.scenarios.sections import (
@@ -233,7 +234,10 @@ class TrajectorySection(StrictModel):
     start_y_m: FiniteFloat = 0.0
 
 
-ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discriminator="kind")]
+ReferenceSection = Annotated[
+    SetpointsSection | TrajectorySection | WaypointsSection | StationSection,
+    Field(discriminator="kind"),
+]
 
 
 @settings_section(
@@ -298,6 +302,8 @@ def _field_path(loc: tuple[Any, ...]) -> str:
             "mpc",
             "setpoints",
             "trajectory",
+            "waypoints",
+            "station",
         ) or str(item).startswith("function-"):
             continue
         else:

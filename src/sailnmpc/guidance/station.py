@@ -1,0 +1,232 @@
+"""Station keeping: reach a circle, stay as close to its centre as the boat can for a while,
+then optionally leave (issue 16).
+
+The boat cannot stop. :class:`StationKeeping` (a :class:`~sailnmpc.core.types.ReferenceSource`)
+sails for the centre with the waypoint steering (:class:`~sailnmpc.guidance.waypoints.
+PointSteering`: boards and laylines when the centre is upwind or dead downwind) at the polar's
+speed until it is within ``slow_radius_m`` of it, and then loiters at ``loiter_speed_mps``:
+
+* ``pattern = "reach"``: back and forth on a beam reach through the centre, steering for the
+  point ``loiter_half_m`` across the wind on one side, then on the other once within
+  ``loiter_switch_m`` of it (or past it along the wind's normal);
+* ``pattern = "pursuit"``: always for the centre itself (the boat overshoots and comes back,
+  a figure of eight whose size the turning circle sets).
+
+The hold starts at the first sample within the station's radius and lasts its duration;
+then the boat sails for the ``leave`` mark if there is one (else it goes on loitering).
+:attr:`StationKeeping.entered_s` records when the hold started.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from sailnmpc.core.angles import wrap_angle
+from sailnmpc.core.mission import Mark, Station
+from sailnmpc.core.settings import setting
+from sailnmpc.core.state import S
+from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.guidance.laylines import Leg
+from sailnmpc.guidance.waypoints import (
+    PointSteering,
+    WaypointSettings,
+    aim_point,
+    angles_for,
+    mark_reached,
+)
+from sailnmpc.model.polar import Polar
+
+
+class LoiterPattern(Enum):
+    """How the boat stays near its hold point (module docstring)."""
+
+    HEAVE_TO = "heave-to"
+    REACH = "reach"
+    PURSUIT = "pursuit"
+
+
+@dataclass(frozen=True)
+class StationSettings:
+    """How the station is kept (``[reference]`` keys of ``kind = "station"``).
+
+    Attributes
+    ----------
+    pattern : :class:`LoiterPattern`.
+    approach_sector_rad : the boat heads into the circle once the centre lies within this angle
+        of the wind's eye (rad); before, it sails round outside it (``approach_margin_m``
+        beyond the circle, m), so that it enters from leeward and can stop by luffing up.
+    hold_from_centre_m : the hold point lies this far from the centre towards where the boat
+        entered the circle (m; 0: the centre).
+    approach_gain_per_s : towards the hold point the speed asked for is this gain times the
+        distance left (1/s), at most the polar's.
+    stop_radius_m : heave-to: within this distance of the hold point the boat stops, sail eased
+        and close-hauled on the tack it is on (u_d = 0).
+    drift_radius_m : heave-to: beyond this distance it sails back to the hold point (m).
+    loiter_half_m : reach pattern: half its length across the wind (m).
+    loiter_switch_m : reach pattern: it turns for the other end within this distance of the
+        current one (m).
+    loiter_speed_mps : reach and pursuit patterns: the speed asked for (m/s).
+    sailing : the waypoint steering's settings (:class:`WaypointSettings`).
+    """
+
+    pattern: LoiterPattern = LoiterPattern.HEAVE_TO
+    approach_sector_rad: float = setting(math.radians(90.0), ge=0.0, le=math.pi)
+    approach_margin_m: float = setting(12.0, ge=0.0)
+    hold_from_centre_m: float = setting(0.0, ge=0.0)
+    approach_gain_per_s: float = setting(0.15, gt=0.0)
+    stop_radius_m: float = setting(2.0, gt=0.0)
+    drift_radius_m: float = setting(5.0, gt=0.0)
+    loiter_half_m: float = setting(3.0, gt=0.0)
+    loiter_switch_m: float = setting(1.5, gt=0.0)
+    loiter_speed_mps: float = setting(0.6, gt=0.0)
+    sailing: WaypointSettings = field(default_factory=WaypointSettings)
+
+
+class StationKeeping:
+    """Reach ``station``, hold it, then sail for ``leave`` (a ``ReferenceSource``).
+
+    Parameters
+    ----------
+    station : centre (m), radius (m) and duration (s).
+    polar : the boat's speed polar.
+    no_go_half_rad : the no-go half-angle of ``[limits]`` (rad).
+    settings : :class:`StationSettings`.
+    cap_mps : the absolute speed bound (m/s).
+    leave : the mark to sail for after the hold, if any.
+    """
+
+    def __init__(
+        self,
+        station: Station,
+        polar: Polar,
+        no_go_half_rad: float,
+        settings: StationSettings | None = None,
+        cap_mps: float = 3.0,
+        leave: Mark | None = None,
+    ) -> None:
+        self.station = station
+        self.polar = polar
+        self.leave = leave
+        self.settings = settings or StationSettings()
+        sailing = self.settings.sailing
+        angles = angles_for(polar, no_go_half_rad, sailing)
+        self.steering = PointSteering(polar, angles, sailing, cap_mps)
+        self.reset()
+
+    def reset(self) -> None:
+        """Before the circle again; forget the board, the wind filter and the pattern's end."""
+        self.steering.reset()
+        self.entered_s: float | None = None
+        self.left_s: float | None = None
+        self._end = 1
+        self._hold: tuple[float, float] | None = None
+        self._hove = False
+        self._stopped = False
+
+    def mission_summary(self) -> dict[str, object]:
+        """``summary.json`` ``metrics.mission``: when the hold started and when the boat left
+        (s; ``None`` if not), and the times of the tacks and gybes (s)."""
+        return {
+            "entered_s": None if self.entered_s is None else round(self.entered_s, 6),
+            "left_s": None if self.left_s is None else round(self.left_s, 6),
+            "manoeuvres_s": [round(t, 6) for t in self.steering.manoeuvres_s],
+        }
+
+    def _loiter_target(self, x: float, y: float, wind_from_rad: float) -> tuple[float, float]:
+        c = self.station
+        st = self.settings
+        if st.pattern is LoiterPattern.PURSUIT:
+            return c.north_m, c.east_m
+        across = wind_from_rad + math.pi / 2  # the wind's normal
+        un, ue = math.cos(across), math.sin(across)
+        along = (x - c.north_m) * un + (y - c.east_m) * ue
+        end_n = c.north_m + self._end * st.loiter_half_m * un
+        end_e = c.east_m + self._end * st.loiter_half_m * ue
+        near = math.hypot(end_n - x, end_e - y) <= st.loiter_switch_m
+        if near or self._end * along >= st.loiter_half_m:
+            self._end = -self._end
+        k = self._end * st.loiter_half_m
+        return c.north_m + k * un, c.east_m + k * ue
+
+    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+        """The reference for the sample starting at ``t`` (s)."""
+        x, y, psi = float(state[S.X]), float(state[S.Y]), float(state[S.PSI])
+        c = self.station
+        dist = math.hypot(x - c.north_m, y - c.east_m)
+        if self.entered_s is None and dist <= c.radius_m:
+            self.entered_s = t
+        holding = self.entered_s is not None and t < self.entered_s + c.duration_s
+        if not holding and self.entered_s is not None and self.leave is not None:
+            if self.left_s is None:
+                self.left_s = t
+            if not mark_reached(self.leave, x, y, psi):
+                target = aim_point(self.leave, x, y)
+                return self.steering.toward(t, state, wind, target, self.leave.radius_m)
+        if self._hold is None:
+            if self.entered_s is None:  # outside the circle: for the centre, at speed
+                target = self._approach_target(x, y, self.steering.wind(t, wind).from_rad)
+                return self.steering.toward(t, state, wind, target, c.radius_m)
+            self._hold = self._hold_point(x, y)
+        return self._keep(t, state, wind, x, y, psi)
+
+    def _approach_target(self, x: float, y: float, wind_from_rad: float) -> tuple[float, float]:
+        """The centre if it lies within ``approach_sector_rad`` of the wind's eye from the boat
+        (the boat can stop by luffing up); else a point ``approach_margin_m`` outside the
+        circle, at most 30 deg further round it towards its leeward side (the boat sails round
+        the circle, not through it, and enters it from leeward)."""
+        c = self.station
+        st = self.settings
+        theta = math.atan2(y - c.east_m, x - c.north_m)  # from the centre to the boat
+        if abs(wrap_angle(theta + math.pi - wind_from_rad)) <= st.approach_sector_rad:
+            return c.north_m, c.east_m
+        turn = wrap_angle(wind_from_rad + math.pi - theta)
+        aim = theta + max(-math.pi / 6, min(math.pi / 6, turn))
+        r = c.radius_m + st.approach_margin_m
+        return c.north_m + r * math.cos(aim), c.east_m + r * math.sin(aim)
+
+    def _hold_point(self, x: float, y: float) -> tuple[float, float]:
+        """``hold_from_centre_m`` from the centre towards the entry point (m)."""
+        c = self.station
+        d = math.hypot(x - c.north_m, y - c.east_m) or 1.0
+        k = min(self.settings.hold_from_centre_m, d) / d
+        return c.north_m + k * (x - c.north_m), c.east_m + k * (y - c.east_m)
+
+    def _keep(
+        self, t: float, state: np.ndarray, wind: WindSample, x: float, y: float, psi: float
+    ) -> Reference:
+        """The reference of the hold (pattern)."""
+        st = self.settings
+        assert self._hold is not None
+        w = self.steering.wind(t, wind)
+        if st.pattern is not LoiterPattern.HEAVE_TO:
+            target = self._loiter_target(x, y, w.from_rad)
+            return self.steering.toward(
+                t, state, wind, target, st.loiter_switch_m, st.loiter_speed_mps
+            )
+        d = math.hypot(self._hold[0] - x, self._hold[1] - y)
+        if self._hove and d > st.drift_radius_m:
+            self._hove = False
+        elif not self._hove and d <= st.stop_radius_m:
+            self._hove = self._stopped = True
+        if self._hove:  # stopped close-hauled on the tack it is on, sail eased
+            rel = wrap_angle(psi - w.from_rad)
+            side = 1 if rel >= 0.0 else -1
+            heading = wrap_angle(w.from_rad + side * self.steering.angles.beat_rad)
+            return Reference(
+                0.0, heading, self._hold[0], self._hold[1], mode=int(Leg.HOVE), tack=side
+            )
+        speed = min(st.approach_gain_per_s * d, self.steering.cap_mps)
+        target = self._hold
+        bearing = math.atan2(target[1] - y, target[0] - x)
+        off = abs(wrap_angle(bearing - w.from_rad))
+        if self._stopped and off > st.approach_sector_rad:  # back from leeward after a drift
+            down = w.from_rad + math.pi
+            r = st.drift_radius_m
+            target = (target[0] + r * math.cos(down), target[1] + r * math.sin(down))
+        ref = self.steering.toward(t, state, wind, target, st.stop_radius_m)
+        return dataclasses.replace(ref, u_mps=min(ref.u_mps, speed))
