@@ -186,9 +186,11 @@ def write_run(
     if figures:
         from sailnmpc.analysis import closeup  # matplotlib only when figures are drawn
         from sailnmpc.analysis.figures import write_run_figures
+        from sailnmpc.analysis.plots import mission_circles
 
         spec = closeup.FigureSpec.from_scenario(summary["scenario"])
-        written += write_run_figures(result, out, spec, figure_format)
+        circles = mission_circles(summary)
+        written += write_run_figures(result, out, spec, figure_format, circles=circles)
     return written
 
 

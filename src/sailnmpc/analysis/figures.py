@@ -30,8 +30,11 @@ def write_run_figures(
     spec: closeup.FigureSpec,
     fmt: FigureFormat = FigureFormat.PNG,
     window: tuple[float, float] | None = None,
+    circles: list[tuple[float, float, float, str]] | None = None,
 ) -> list[Path]:
     """Draw the figures of one run into folder ``out``; returns the files written.
+    ``circles``: a course's marks or a station on the track
+    (:func:`~sailnmpc.analysis.plots.mission_circles`).
 
     Raises
     ------
@@ -47,7 +50,9 @@ def write_run_figures(
     closeups = {} if window is not None else closeup.choose_closeups(result, spec)
     marks = {f"{name} close-up": win for name, win in closeups.items()}
     written.append(
-        plots.track_figure(result, out / f"track.{ext}", spec.corridor_m, spec.title, window, marks)
+        plots.track_figure(
+            result, out / f"track.{ext}", spec.corridor_m, spec.title, window, marks, circles
+        )
     )
     if spec.corridor_m is not None:
         written.append(
@@ -97,7 +102,8 @@ def redraw(
     for name, (result, summary) in runs.items():
         spec = closeup.FigureSpec.from_scenario(summary.get("scenario", {}))
         (target / name).mkdir(exist_ok=True)
-        write_run_figures(result, target / name, spec, fmt, window)
+        circles = plots.mission_circles(summary)
+        write_run_figures(result, target / name, spec, fmt, window, circles)
     if subs is not None:
         results = {name: result for name, (result, _) in runs.items()}
         plots.compare_figure(results, target / f"compare.{fmt}", spec.title, window)

@@ -271,6 +271,29 @@ def draw_track(
     a.legend(loc="best", fontsize=8)
 
 
+def mission_circles(summary: dict[str, Any]) -> list[tuple[float, float, float, str]]:
+    """``(north_m, east_m, radius_m, label)`` of a run's marks or station circle, from its
+    ``summary.json`` (``metrics.mission``; none without a mission reference)."""
+    mission = summary.get("metrics", {}).get("mission") or {}
+    marks = mission.get("marks", [])
+    circles = [(m["north_m"], m["east_m"], m["radius_m"], str(m["name"])) for m in marks]
+    st = mission.get("station")
+    if st:
+        circles.append((st["north_m"], st["east_m"], st["radius_m"], "station"))
+    return circles
+
+
+def draw_circles(ax: Axes, circles: list[tuple[float, float, float, str]]) -> None:
+    """Marks or a station on a map-like axis (east right, north up): the acceptance circle,
+    the centre and its label."""
+    from matplotlib.patches import Circle
+
+    for north, east, radius, label in circles:
+        ax.add_patch(Circle((east, north), radius, fill=False, color="tab:red", lw=0.9))
+        ax.plot([east], [north], "+", color="tab:red", ms=6)
+        ax.annotate(label, (east, north), textcoords="offset points", xytext=(4, 4), fontsize=8)
+
+
 def track_figure(
     result: Result,
     path: Path,
@@ -278,13 +301,17 @@ def track_figure(
     title: str = "",
     window: tuple[float, float] | None = None,
     marks: dict[str, tuple[float, float]] | None = None,
+    circles: list[tuple[float, float, float, str]] | None = None,
 ) -> Path:
     """Track in the horizontal plane (east right, north up), like Fig. 12; with the
     reference point's path and, for trajectories, the corridor of half-width d. ``marks``:
-    named time windows (s) drawn thick and labelled (the close-ups)."""
+    named time windows (s) drawn thick and labelled (the close-ups); ``circles``
+    (:func:`mission_circles`): a course's marks or a station, like a map."""
     fig = new_figure((7, 7))
     a = fig.subplots()
     draw_track(a, result, window_slice(result.t_s, window), corridor_m)
+    if circles:
+        draw_circles(a, circles)
     for i, (name, win) in enumerate((marks or {}).items()):
         sl = window_slice(result.t_s, win)
         x, y = result["x_m"][sl], result["y_m"][sl]

@@ -4,6 +4,7 @@ course polar plot of a campaign with a ``course`` axis (``sweep any-course``).""
 from __future__ import annotations
 
 import csv
+import json
 import re
 from pathlib import Path
 from typing import Any
@@ -76,6 +77,19 @@ def _track(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     return (xy[:, 0], xy[:, 1]) if xy.size else None
 
 
+def _draw_mission(ax: Any, out: Path, entries: list[dict[str, Any]]) -> None:
+    """The marks or station circle of the first completed run (issue 16), if any."""
+    from sailnmpc.analysis.plots import draw_circles, mission_circles
+
+    for e in entries:
+        try:
+            summary = json.loads((out / "runs" / e["run_id"] / "summary.json").read_text())
+        except (OSError, ValueError):
+            continue
+        draw_circles(ax, mission_circles(summary))
+        return
+
+
 def tracks_figure(
     out: Path, entries: list[dict[str, Any]], keys: list[str], title: str = ""
 ) -> Path:
@@ -106,6 +120,7 @@ def tracks_figure(
             shown.add(value)
         else:
             ax.plot(xy[1], xy[0], "r--", lw=0.7, alpha=0.8)
+    _draw_mission(ax, out, entries)
     ax.set_xlabel("y east (m)")
     ax.set_ylabel("x north (m)")
     ax.set_aspect("equal", adjustable="datalim")

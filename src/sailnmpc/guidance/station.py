@@ -131,7 +131,9 @@ class StationKeeping:
     def mission_summary(self) -> dict[str, object]:
         """``summary.json`` ``metrics.mission``: when the hold started and when the boat left
         (s; ``None`` if not), and the times of the tacks and gybes (s)."""
+        c = self.station
         return {
+            "station": {"north_m": c.north_m, "east_m": c.east_m, "radius_m": c.radius_m},
             "entered_s": None if self.entered_s is None else round(self.entered_s, 6),
             "left_s": None if self.left_s is None else round(self.left_s, 6),
             "manoeuvres_s": [round(t, 6) for t in self.steering.manoeuvres_s],
