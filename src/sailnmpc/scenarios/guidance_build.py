@@ -262,7 +262,8 @@ def mission_guidance(
         settings = sections.build(WaypointSettings, ref)
         return WaypointGuidance(marks, polar, lim.no_go_half_rad, settings, lim.u_max_mps)
     leave = ref.leave.mark(frame) if ref.leave is not None else None
-    station = Station(*ref.centre.local(frame), ref.radius_m, ref.duration_s)
+    north, east = ref.centre.local(frame)
+    station = Station(north, east, ref.radius_m, ref.duration_s)
     return StationKeeping(
         station,
         polar,
