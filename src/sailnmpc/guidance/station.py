@@ -30,7 +30,7 @@ from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.mission import Mark, Station
 from sailnmpc.core.settings import setting
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.core.types import CurrentSample, Reference, WindSample
 from sailnmpc.guidance.laylines import Leg
 from sailnmpc.guidance.waypoints import (
     PointSteering,
@@ -155,8 +155,11 @@ class StationKeeping:
         k = self._end * st.loiter_half_m
         return c.north_m + k * un, c.east_m + k * ue
 
-    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
-        """The reference for the sample starting at ``t`` (s)."""
+    def __call__(
+        self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> Reference:
+        """The reference for the sample starting at ``t`` (s); a water current is not
+        modelled by this guidance (it steers for the mark from where the boat is)."""
         x, y, psi = float(state[S.X]), float(state[S.Y]), float(state[S.PSI])
         c = self.station
         dist = math.hypot(x - c.north_m, y - c.east_m)

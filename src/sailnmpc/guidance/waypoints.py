@@ -24,7 +24,7 @@ from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.mission import Mark, Side
 from sailnmpc.core.settings import setting
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.core.types import CurrentSample, Reference, WindSample
 from sailnmpc.guidance.laylines import Board, Leg, SailingAngles, sailing_angles, steer
 from sailnmpc.model.polar import Polar
 
@@ -284,8 +284,11 @@ class WaypointGuidance:
         """Whether every mark has been reached."""
         return self.index >= len(self.marks)
 
-    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
-        """The reference for the sample starting at ``t`` (s)."""
+    def __call__(
+        self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> Reference:
+        """The reference for the sample starting at ``t`` (s); a water current is not
+        modelled by this guidance (it steers for the mark from where the boat is)."""
         x, y, psi = float(state[S.X]), float(state[S.Y]), float(state[S.PSI])
         period = self.settings.arrival_period_s
         checked = period <= 0.0 or abs(math.remainder(t, period)) < 1e-6
