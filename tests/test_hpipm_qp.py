@@ -212,3 +212,42 @@ def test_stage_blocks_clip_eigenvalues():
     again = buf.copy()
     blocks.clip(again)  # now convex: a second clip changes nothing beyond rounding
     assert np.allclose(again, buf, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_stage_clip_matches_numpy(seed):
+    """The compiled clipping (Cholesky skip, eigenvalues + inverse iteration) gives the
+    matrices of the batched NumPy eigen-decomposition: random indefinite, convex and
+    decoupled-input blocks, and a block with a repeated negative eigenvalue (a cluster)."""
+    from sailnmpc.control.nmpc.convexify import StageBlocks
+
+    rng = np.random.default_rng(seed)
+    n_u, n_x = [2] * 6 + [0], [0] + [8] * 6
+    offsets, pos = {"R": [], "S": [], "Q": []}, 0
+    for nu, nx in zip(n_u, n_x, strict=True):
+        for name, size in (("R", nu * nu), ("S", nu * nx), ("Q", nx * nx)):
+            offsets[name].append(pos)
+            pos += size
+    buf = np.zeros(pos)
+    for k, (nu, nx) in enumerate(zip(n_u, n_x, strict=True)):
+        a = rng.normal(size=(nu + nx, nu + nx))
+        h = [a + a.T, a @ a.T + np.eye(nu + nx)][k % 2]
+        if k == 3:  # decoupled inputs (the rates of the NLP)
+            h[:nu, :] = h[:, :nu] = 0.0
+            h[0, 0], h[1, 1] = -0.5, 2.0
+        if k == 5:  # eigenvalue -1 twice
+            v, _ = np.linalg.qr(a)
+            h = v @ np.diag([-1.0, -1.0, *np.linspace(0.5, 3.0, nu + nx - 2)]) @ v.T
+        buf[offsets["R"][k] : offsets["R"][k] + nu * nu] = h[:nu, :nu].ravel(order="F")
+        buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
+        buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
+    fast, ref = StageBlocks(offsets, n_u, n_x, 1e-6), StageBlocks(offsets, n_u, n_x, 1e-6, False)
+    if not fast.is_compiled:
+        pytest.skip("no C compiler")
+    got, want = buf.copy(), buf.copy()
+    assert fast.clip(got) == ref.clip(want) >= 4
+    assert np.allclose(got, want, rtol=0.0, atol=1e-10 * np.max(np.abs(buf)))
+    bad = buf.copy()
+    bad[offsets["Q"][2]] = np.nan
+    assert fast.clip(bad) == 0  # a non-finite block: nothing written
+    assert np.array_equal(np.delete(bad, offsets["Q"][2]), np.delete(buf, offsets["Q"][2]))

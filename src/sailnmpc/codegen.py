@@ -5,6 +5,8 @@ compiled with the system C compiler (``cc``, or ``$CC``) and cached under
 ``$SAILNMPC_CACHE`` (default ``~/.cache/sailnmpc``), keyed by a hash of the generated code,
 so the compile cost is paid once per boat/horizon configuration. Without a compiler, or
 with ``SAILNMPC_NO_CODEGEN=1``, the original (interpreted) Function is returned.
+:func:`compiled_library` builds a hand-written C file of the package the same way (the
+stage-block convexification of the exact-Hessian RTI, :mod:`~sailnmpc.control.nmpc.convexify`).
 
 :class:`BufferedFunction` evaluates a Function through CasADi's zero-copy buffer interface
 (NumPy arrays bound once), which removes most of the per-call Python overhead.
@@ -12,6 +14,7 @@ with ``SAILNMPC_NO_CODEGEN=1``, the original (interpreted) Function is returned.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -38,16 +41,29 @@ def _compiler() -> str | None:
 
 def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> ca.Function:
     """A compiled equivalent of ``fun`` (or ``fun`` itself when no compiler is available)."""
-    cc = _compiler()
-    if cc is None:
+    if _compiler() is None:
         return fun
     name = fun.name()
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(fun)
-    code = gen.dump()
-    key = hashlib.sha256((code + " ".join(flags) + ca.CasadiMeta.version()).encode()).hexdigest()[
-        :20
-    ]
+    lib = _build(name, gen.dump(), flags, ca.CasadiMeta.version())
+    return fun if lib is None else ca.external(name, str(lib))
+
+
+def compiled_library(source: Path, flags: tuple[str, ...] = ("-O2",)) -> ctypes.CDLL | None:
+    """The C file ``source`` compiled to a shared library (cached like :func:`compiled`) and
+    loaded with ``ctypes``; None without a compiler or when the build fails."""
+    lib = _build(source.stem, source.read_text(), flags, "")
+    return None if lib is None else ctypes.CDLL(str(lib))
+
+
+def _build(name: str, code: str, flags: tuple[str, ...], salt: str) -> Path | None:
+    """Compile C ``code`` once into ``cache_dir()/name_<hash>.so``; its path (None when no
+    compiler is available or the build fails)."""
+    cc = _compiler()
+    if cc is None:
+        return None
+    key = hashlib.sha256((code + " ".join(flags) + salt).encode()).hexdigest()[:20]
     folder = cache_dir()
     lib = folder / f"{name}_{key}.so"
     if not lib.exists():
@@ -64,8 +80,8 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> ca.Function
                 )
                 os.replace(out, lib)
         except (OSError, subprocess.CalledProcessError):
-            return fun
-    return ca.external(name, str(lib))
+            return None
+    return lib
 
 
 class ArgBuffer(Protocol):

@@ -12,11 +12,24 @@ structured QP solver needs convex stage blocks, so each block is replaced by
 the "eigen-clip" of CasADi's ``sqpmethod`` and the ``PROJECT`` regularisation of acados.
 Where ``H_k`` is already positive definite beyond ``margin`` it is left unchanged, so at a
 local minimum with a positive-definite reduced Hessian the fixed point is the NLP's.
+
+The clipping runs in compiled C (``stage_clip.c``, built once and cached by
+:func:`sailnmpc.codegen.compiled_library`, one ``ctypes`` call for all stages): rows without
+off-diagonal entries (the rate inputs) are clipped on their diagonal, a Cholesky test of
+``H_k - margin I`` skips a stage already convex, and the rest goes through a Householder /
+implicit-QL eigen-decomposition with the low-rank update
+``H_k += sum_{lambda_i < margin} (margin - lambda_i) v_i v_i'`` (the same matrix as the
+formula above). Without a C compiler a batched ``numpy.linalg.eigh`` does the same.
 """
 
 from __future__ import annotations
 
+import ctypes
+from pathlib import Path
+
 import numpy as np
+
+from sailnmpc.codegen import compiled_library
 
 
 class StageBlocks:
@@ -35,11 +48,22 @@ class StageBlocks:
         Input and state dimension of each stage.
     margin : float
         Smallest eigenvalue kept (units of the cost per squared step).
+    compiled : bool
+        Use the compiled C routine when a compiler is available (else, and with False, NumPy).
     """
 
-    def __init__(self, offsets: dict, n_u: list[int], n_x: list[int], margin: float = 1e-6) -> None:
+    def __init__(
+        self,
+        offsets: dict,
+        n_u: list[int],
+        n_x: list[int],
+        margin: float = 1e-6,
+        compiled: bool = True,
+    ) -> None:
         self.margin = float(margin)
         m = max(a + b for a, b in zip(n_u, n_x, strict=True))
+        if m > 16:
+            raise ValueError(f"StageBlocks: stage blocks up to 16 x 16 (got {m})")
         stages = len(n_u)
         src = np.full((stages, m, m), -1, dtype=np.intp)
         for k, (nu, nx) in enumerate(zip(n_u, n_x, strict=True)):
@@ -59,11 +83,28 @@ class StageBlocks:
         for k, nu in enumerate(n_u):
             keep[k, nu:, :nu] = False
         self._keep = keep
+        self._c_src = np.ascontiguousarray(src, dtype=np.intc)
+        self._c_args = (self._c_src.ctypes.data, stages, m, ctypes.c_double(self.margin))
+        lib = compiled_library(Path(__file__).with_name("stage_clip.c")) if compiled else None
+        self._c_clip = None if lib is None else lib.sailnmpc_stage_clip
+        if self._c_clip is not None:
+            self._c_clip.restype = ctypes.c_int
+            self._c_clip.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int]
+            self._c_clip.argtypes += [ctypes.c_double]
+
+    @property
+    def is_compiled(self) -> bool:
+        """Whether :meth:`clip` runs the compiled C routine."""
+        return self._c_clip is not None
 
     def clip(self, buf: np.ndarray) -> int:
-        """Clip the eigenvalues of every stage block of ``buf`` in place at ``margin``;
-        returns the number of stages that were changed (0, and ``buf`` untouched, when a
-        block is not finite)."""
+        """Clip the eigenvalues of every stage block of ``buf`` (float64, contiguous) in
+        place at ``margin``; returns the number of stages that were changed (0, and ``buf``
+        untouched, when a block is not finite; -1 if an eigenvalue iteration of the C
+        routine did not converge, the QP is then not convex)."""
+        if self._c_clip is not None:
+            out = int(self._c_clip(buf.ctypes.data, *self._c_args))
+            return 0 if out == -1 else max(out, -1)  # -1 (C): not finite, untouched
         h = np.where(self._pad, self._eye, buf[self._src])
         if not np.isfinite(h).all():  # leave it to the QP solver to fail cleanly
             return 0

@@ -230,7 +230,7 @@ class HpipmQp:
         w_new[lay.step.dst] += sol[lay.step.src]
         w_new[lay.slack.dst] = np.maximum(sol[lay.slack.src], sol[lay.slack_b.src])
         status = self._status.value
-        ok = status == 0 and bool(np.isfinite(w_new).all())
+        ok = status == 0 and self.clipped >= 0 and bool(np.isfinite(w_new).all())
         self._warm = int(ok)  # never warm-start from a failed (possibly NaN) solution
         word = STATUS_WORDS[status] if 0 <= status < len(STATUS_WORDS) else str(status)
         self.stats = dict(

@@ -196,7 +196,7 @@ class RtiSolver:
                 iterations=iters,
                 solve_time_s=time.perf_counter() - t0,
                 cost=cost,
-                lam_g=qp.multipliers(tr.n_g),
+                lam_g=lam if lam is not None else qp.multipliers(tr.n_g),
                 lam_x=np.zeros(tr.n_w),
                 path="rti",
                 defect=defect,
