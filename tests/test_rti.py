@@ -209,3 +209,30 @@ def test_controller_fallback_without_ipopt():
     assert cmd1.status is SolveStatus.FALLBACK and cmd1.word == "fallback:qpfail+qpfail"
     assert np.all(np.isfinite(cmd1.rates_radps))
     assert np.all(np.abs(cmd1.rates_radps) <= ctrl.transcription.rate_max + 1e-12)
+
+
+def test_exact_hessian_sails_ipopts_speed_beyond_the_polar():
+    """Close-hauled 50 deg off a 12 m/s wind with u_d = 1.6 m/s, beyond the polar: the speed
+    the boat settles at is the optimum of the NLP, the thrust maximum in the sail angle.
+    The exact-Hessian RTI converges to it (steady speed within 0.5 % of IPOPT's); Gauss-
+    Newton drops the sail force's curvature there and settles about 2 % off (measured)."""
+    from sailnmpc.api import simulate_scenario
+    from sailnmpc.scenarios.schema import parse_scenario
+
+    speed = {}
+    for solver in ("ipopt", "rti-exact"):
+        data = {
+            "scenario": {"name": "beyond-polar", "duration_s": 40.0, "seed": 1},
+            "initial": {"u_mps": 1.3, "heading_deg": 50.0},
+            "wind": {"kind": "constant", "speed_mps": 12.0, "from_deg": 0.0},
+            "reference": {
+                "kind": "setpoints",
+                "schedule": [{"t_s": 0.0, "u_mps": 1.6, "heading_deg": 50.0}],
+            },
+            "controller": {"kind": "nmpc", "solver": solver},
+        }
+        res = simulate_scenario(parse_scenario(data))
+        late = res["t_s"] >= 30.0
+        speed[solver] = float(np.mean(res["u_mps"][late]))
+        assert np.all(res["u_ref_mps"][late] >= speed[solver] + 0.1)  # beyond what it sails
+    assert speed["rti-exact"] == pytest.approx(speed["ipopt"], rel=5e-3)
