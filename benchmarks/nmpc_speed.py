@@ -282,7 +282,10 @@ def main() -> None:
         help="do-mpc's paper-comb cut (s; default --comb-s)",
     )
     ap.add_argument("--quick", action="store_true", help="constant wind only, 60 s")
-    ap.add_argument("--no-full", action="store_true", help="skip the full 3000 s rti run")
+    ap.add_argument("--no-full", action="store_true", help="skip the full 3000 s comb run")
+    ap.add_argument(
+        "--full-backend", nargs="+", default=["rti"], help="back-ends of the full comb runs"
+    )
     ap.add_argument(
         "--no-dompc-defaults", action="store_true", help="skip the do-mpc row with IPOPT defaults"
     )
@@ -342,15 +345,17 @@ def main() -> None:
         cases.append((scenario, duration, runs))
         print(f"{scenario}: done ({time.perf_counter() - t_start:.0f} s)", flush=True)
 
-    full_line = ""
+    full_lines = []
     if not args.no_full and not args.quick:
-        t0 = time.perf_counter()
-        full = run("paper-comb", 3000.0, "rti")
-        full_line = (
-            f"full 3000 s paper-comb with rti: {time.perf_counter() - t0:.1f} s wall "
-            f"(simulate loop {full.wall_per_sample_s * 3e4:.1f} s), violations "
-            f"{full.violations}, non-ok samples {full.failures}"
-        )
+        for backend in args.full_backend:
+            t0, c0 = time.perf_counter(), time.process_time()
+            full = run("paper-comb", 3000.0, backend)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            full_lines.append(
+                f"full 3000 s paper-comb with {backend}: {wall:.1f} s wall, {cpu:.1f} s CPU of "
+                f"this process (simulate loop {full.wall_per_sample_s * 3e4:.1f} s wall), "
+                f"violations {full.violations}, non-ok samples {full.failures}"
+            )
 
     import casadi
 
@@ -370,7 +375,7 @@ def main() -> None:
         "",
         NOTES,
     ]
-    extra = versions + inner_notes + messages + ([full_line] if full_line else [])
+    extra = versions + inner_notes + messages + full_lines
     parts += [f"* {line}" for line in extra]
     text = "\n".join(parts).rstrip() + "\n"
     print()

@@ -27,7 +27,7 @@ class Backend(StrEnum):
 
 class Hessian(StrEnum):
     """Hessian of the RTI's QP: Gauss-Newton ``2 J_r' J_r``, or the exact Hessian of the
-    Lagrangian (eigenvalue-clipped stage blocks, :mod:`~.convexify`)."""
+    Lagrangian (stage blocks eigenvalue-clipped in compiled C, :mod:`~.convexify`)."""
 
     GAUSS_NEWTON = "gauss-newton"
     EXACT = "exact"
@@ -152,8 +152,11 @@ class RtiOptions:
     ----------
     hessian : Hessian
         Gauss-Newton ignores the curvature of the sail force in the sail angle: where the
-        optimum is the thrust maximum (close-hauled, paper-comb leg 2) its iterates cycle;
-        the exact Hessian needs ``qp_solver = hpipm``.
+        optimum is the thrust maximum (close-hauled, paper-comb leg 2; a set-point speed
+        beyond the polar) its iterates cycle and it settles off IPOPT's speed; the exact
+        Hessian sails as IPOPT does and needs ``qp_solver = hpipm``. Gauss-Newton stays the
+        default: with the exact Hessian (as with IPOPT) paper-comb misses the paper's leg-3
+        maximum (README, "Solver agreement").
     qp_solver : QpSolver
         The QP solver.
     iterations : int
