@@ -156,7 +156,7 @@ class RtiOptions:
         beyond the polar) its iterates cycle and it settles off IPOPT's speed; the exact
         Hessian sails as IPOPT does and needs ``qp_solver = hpipm``. Gauss-Newton stays the
         default: with the exact Hessian (as with IPOPT) paper-comb misses the paper's leg-3
-        maximum (README, "Solver agreement").
+        maximum (README, "Exact Hessian at real-time speed").
     qp_solver : QpSolver
         The QP solver.
     iterations : int

@@ -179,7 +179,7 @@ static void eigenvector(int n, const double *a, double mu, const double *q, int 
         }
     }
     for (int i = 0; i < n; ++i) x[i] = 1.0 + 0.1 * i; /* no special direction */
-    for (int it = 0; it < 3; ++it) {
+    for (int it = 0; it < 2; ++it) { /* exact shift: 2 suffice */
         for (int r = 0; r < nq; ++r) { /* against the vectors found before */
             double c = 0.0;
             for (int i = 0; i < n; ++i) c += q[r * n + i] * x[i];
