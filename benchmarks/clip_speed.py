@@ -6,7 +6,8 @@ every QP before its clipping, then clips copies of the same buffers ``--repeat``
 the compiled routine (``control/nmpc/stage_clip.c``) and with the NumPy one
 (:class:`~sailnmpc.control.nmpc.convexify.StageBlocks` with ``compiled=False``). Prints the
 median and mean CPU time per call of each (process time, less sensitive to a loaded machine
-than wall time), the ratio of the medians, the stages changed per call and the largest difference of the results.
+than wall time), the ratio of the medians, the stages changed per call and the largest
+difference of the results.
 """
 
 from __future__ import annotations
