@@ -241,3 +241,33 @@ def leg_metrics(
                 entry["reference_mps"] = float(leg_speeds_mps[i])
         legs.append(entry)
     return legs
+
+
+def _rms(values: np.ndarray) -> float:
+    finite = values[np.isfinite(values)]
+    return float(np.sqrt(np.mean(finite * finite))) if finite.size else math.nan
+
+
+def sensing_metrics(result: Result) -> dict[str, float]:
+    """Errors of the estimates of a run with sensors (RMS over the logged samples).
+
+    ``position_rms_m`` is the horizontal distance between the estimated and the true
+    position, ``gps_rms_m`` that of the raw GPS fixes from the true position at the sample
+    they arrive (latency included); ``wind_from_rms_deg`` the wrapped difference of the
+    filtered true-wind direction from the true one (``wind_from_raw_rms_deg``: unfiltered),
+    and the heading, roll, speed and wind-speed errors likewise.
+    """
+    x, y = result["x_m"], result["y_m"]
+    ang = {"psi": "psi_rad", "phi": "phi_rad"}
+    out = {
+        "position_rms_m": _rms(np.hypot(result["x_est_m"] - x, result["y_est_m"] - y)),
+        "gps_rms_m": _rms(np.hypot(result["gps_x_m"] - x, result["gps_y_m"] - y)),
+        "heading_rms_deg": _rms(np.degrees(_wrap(result["psi_est_rad"] - result[ang["psi"]]))),
+        "roll_rms_deg": _rms(np.degrees(result["phi_est_rad"] - result[ang["phi"]])),
+        "u_rms_mps": _rms(result["u_est_mps"] - result["u_mps"]),
+        "v_rms_mps": _rms(result["v_est_mps"] - result["v_mps"]),
+        "wind_speed_rms_mps": _rms(result["wind_speed_est_mps"] - result["wind_speed_mps"]),
+    }
+    for key, col in (("wind_from_rms_deg", "wind_from_est_rad"), ("wind_from_raw_rms_deg", "wind_from_raw_rad")):
+        out[key] = _rms(np.degrees(_wrap(result[col] - result["wind_from_rad"])))
+    return out

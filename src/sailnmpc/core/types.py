@@ -37,7 +37,9 @@ class Reference:
     (rad, clockwise from north; any branch, controllers wrap the error). The remaining fields
     are filled by trajectory guidance (paper Section 4) and logged; they are NaN otherwise.
     ``mode`` is 0 for set-points, 1 for LOS, 2 for the upwind zigzag; ``tack`` is the zigzag
-    side sigma (+1 / -1, 0 outside zigzag).
+    side sigma (+1 / -1, 0 outside zigzag). ``course_rad`` is the course psi_A of the path
+    (x_e, y_e) refer to (rad, trajectory guidance; NaN otherwise): with it the errors of
+    another position follow (:meth:`errors_at`).
     """
 
     u_mps: float
@@ -48,6 +50,13 @@ class Reference:
     y_e_m: float = math.nan
     mode: int = 0
     tack: int = 0
+    course_rad: float = math.nan
+
+    def errors_at(self, dx_m: float, dy_m: float) -> tuple[float, float]:
+        """``(x_e, y_e)`` (m) of a position ``(dx_m, dy_m)`` north / east of the one these
+        errors were computed for (the path-frame rotation by ``course_rad``, spec 5.1)."""
+        c, s = math.cos(self.course_rad), math.sin(self.course_rad)
+        return self.x_e_m + c * dx_m + s * dy_m, self.y_e_m - s * dx_m + c * dy_m
 
 
 @dataclass(frozen=True)

@@ -237,4 +237,5 @@ class TrajectoryGuidance:
             y_e_m=y_e,
             mode=mode,
             tack=sigma,
+            course_rad=true.course_rad,
         )

@@ -19,6 +19,7 @@ from sailnmpc.environment.wind import ConstantWind, CsvWind, PaperVariableWind, 
 from sailnmpc.model.params import BoatParams, Limits, PlantConfig
 from sailnmpc.model.plant import Plant
 from sailnmpc.scenarios import bounds, schema, sections
+from sailnmpc.sensing.suite import Sensing
 from sailnmpc.sim.loop import Setup
 
 
@@ -154,14 +155,32 @@ def build_setup(
     ctrl_boat = controller_boat or boat
     section = controller_section or scen.controller
     wind = wind_model(scen, base_dir)
+    x0 = initial_state(scen.initial)
     return Setup(
         plant=plant,
         wind=wind,
         reference=reference_source(scen, ctrl_boat, lim, wind),
         controller=None if agent_driven else controller(section, scen, ctrl_boat, lim),
         duration_s=scen.scenario.duration_s,
-        initial_state=initial_state(scen.initial),
+        initial_state=x0,
+        sensing=sensing(scen, boat, ctrl_boat, x0),
     )
+
+
+def sensing(
+    scen: schema.Scenario, real_boat: BoatParams, model_boat: BoatParams, x0: np.ndarray
+) -> Sensing | None:
+    """The sensors and estimators of the ``[sensors]`` table (None without one); the noise
+    seed is ``sensors.seed`` or ``scenario.seed``."""
+    if scen.sensors is None:
+        return None
+    from sailnmpc.sensing.settings import SensorSettings
+    from sailnmpc.sensing.suite import build_sensing
+
+    settings = sections.build(SensorSettings, scen.sensors)
+    seed = scen.scenario.seed if settings.seed is None else settings.seed
+    dt = scen.scenario.sample_time_s
+    return build_sensing(settings, real_boat, model_boat, dt, x0, seed)
 
 
 def shipped_scenarios() -> dict[str, Path]:

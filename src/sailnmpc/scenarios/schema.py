@@ -39,6 +39,7 @@ from sailnmpc.scenarios.bounds import (
 )
 from sailnmpc.scenarios.geo_schema import GeographySection, MissionSection, check_geography
 from sailnmpc.scenarios.presets import apply_preset
+from sailnmpc.scenarios.sensing_schema import SensorsSection
 from sailnmpc.scenarios.sections import (
     CheckedSection,
     GeneratedSection,
@@ -276,6 +277,7 @@ class Scenario(StrictModel):
     compare: CompareSection | None = None
     geography: GeographySection | None = None  # the run on the earth (geo_schema.py)
     mission: MissionSection | None = None  # the WRSC task it is scored as
+    sensors: SensorsSection | None = None  # sensors + estimator (sensing_schema.py)
     paper: dict[str, Any] = Field(default_factory=dict)
 
 

@@ -4,6 +4,11 @@ One row per control sample ``k`` (time ``t_k = k T``): the state at ``t_k``, the
 rates applied over ``[t_k, t_k + T)``, the wind held over the sample, the reference, and the
 controller's diagnostics. Column names carry their units.
 
+With sensors (a ``[sensors]`` table) the log has :data:`SENSING_COLUMNS` after these: the
+readings (NaN where a sensor gave none), the true apparent wind, the estimated state and
+wind, and the path errors the guidance saw; the first columns stay the *true* state, wind and
+path errors (:meth:`Log.record_sensing`).
+
 The wall-clock columns (:data:`TIMING_COLUMNS`) differ between identical runs; they are
 written to ``timing.csv`` beside ``timeseries.csv``, so a seeded run's ``timeseries.csv`` is
 byte-identical from run to run.
@@ -22,6 +27,7 @@ import numpy as np
 
 from sailnmpc.core.state import S
 from sailnmpc.core.types import Command, Reference, WindSample
+from sailnmpc.sensing.sensors import Measurements
 
 
 class Col(IntEnum):
@@ -84,6 +90,32 @@ COLUMN_NAMES = (
     "solver_status",
     "iterations",
     "cost",
+)
+#: the columns a run with sensors adds (readings, true apparent wind, estimates)
+SENSING_COLUMNS = (
+    "gps_x_m",
+    "gps_y_m",
+    "compass_rad",
+    "gyro_p_radps",
+    "gyro_r_radps",
+    "imu_roll_rad",
+    "vane_rad",
+    "anemometer_mps",
+    "awa_rad",
+    "aws_mps",
+    "u_est_mps",
+    "v_est_mps",
+    "p_est_radps",
+    "r_est_radps",
+    "phi_est_rad",
+    "psi_est_rad",
+    "x_est_m",
+    "y_est_m",
+    "wind_speed_est_mps",
+    "wind_from_est_rad",
+    "wind_from_raw_rad",
+    "x_e_est_m",
+    "y_e_est_m",
 )
 #: wall-clock columns: kept in memory, written to ``timing.csv`` instead of ``timeseries.csv``
 TIMING_COLUMNS = ("solve_time_s",)
@@ -252,10 +284,12 @@ class Result:
 
 
 class Log:
-    """Preallocated log for ``n`` samples; :meth:`record` fills row ``k`` in place."""
+    """Preallocated log for ``n`` samples; :meth:`record` fills row ``k`` in place
+    (``sensing``: with the :data:`SENSING_COLUMNS`, filled by :meth:`record_sensing`)."""
 
-    def __init__(self, n: int) -> None:
-        self.data = np.full((n, len(COLUMN_NAMES)), np.nan)
+    def __init__(self, n: int, sensing: bool = False) -> None:
+        self.columns = COLUMN_NAMES + (SENSING_COLUMNS if sensing else ())
+        self.data = np.full((n, len(self.columns)), np.nan)
         self.statuses: list[str] = ["ok"]
         self._status_code: dict[str, int] = {"ok": 0}
         self.rows = 0
@@ -299,5 +333,37 @@ class Log:
         )
         self.rows = k + 1
 
+    def record_sensing(
+        self,
+        k: int,
+        meas: Measurements,
+        true_apparent: tuple[float, float],
+        estimate: np.ndarray,
+        wind: WindSample,
+        raw_wind: WindSample,
+        ref: Reference,
+    ) -> None:
+        """Fill the :data:`SENSING_COLUMNS` of row ``k``: the readings, the true apparent
+        wind ``(angle rad, speed m/s)``, the 10-entry ``estimate``, the filtered and the
+        raw estimated wind, and the path errors of ``ref`` (the guidance's, estimated)."""
+        self.data[k, len(COLUMN_NAMES) :] = (
+            meas.gps_x_m,
+            meas.gps_y_m,
+            meas.compass_rad,
+            meas.gyro_p_radps,
+            meas.gyro_r_radps,
+            meas.roll_rad,
+            meas.vane_rad,
+            meas.anemometer_mps,
+            *true_apparent,
+            *estimate[:8],
+            wind.speed_mps,
+            wind.from_rad,
+            raw_wind.from_rad,
+            ref.x_e_m,
+            ref.y_e_m,
+        )
+
     def result(self, **kwargs: Any) -> Result:
-        return Result(data=self.data[: self.rows].copy(), statuses=list(self.statuses), **kwargs)
+        data = self.data[: self.rows].copy()
+        return Result(data=data, statuses=list(self.statuses), columns=self.columns, **kwargs)

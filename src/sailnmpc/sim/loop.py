@@ -1,5 +1,9 @@
 """The one place that orders a control sample: wind -> reference -> controller -> plant -> log.
 
+With sensing (a ``[sensors]`` table): wind -> sensors -> estimator -> wind estimate ->
+reference -> controller -> plant -> log -> estimator prediction; the reference and the
+controller see only the estimates (``Episode.estimate``, ``Episode.wind_estimate``).
+
 :class:`Episode` advances a run sample by sample (the wind and reference of a sample, then the
 plant over it, then the checks that end a run early); :func:`simulate` closes the loop with
 the scenario's controller, and the Gymnasium environments (:mod:`sailnmpc.envs`) with an
@@ -11,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -19,6 +23,7 @@ from sailnmpc.core.state import S
 from sailnmpc.core.types import Command, Controller, Reference, ReferenceSource, WindSample
 from sailnmpc.environment.wind import WindModel
 from sailnmpc.model.plant import Plant
+from sailnmpc.sensing.suite import Sensing
 from sailnmpc.sim.log import Log, Outcome, Result
 
 
@@ -35,6 +40,7 @@ class Setup:
     controller: Controller | None
     duration_s: float
     initial_state: np.ndarray
+    sensing: Sensing | None = None
 
     @property
     def sample_time_s(self) -> float:
@@ -57,6 +63,14 @@ class Episode:
     (:attr:`Outcome.CAPSIZED`) ends the run (``outcome``, ``termination``); ``done`` is also
     true after the last of ``setup.steps`` samples. The next sample's wind and reference are
     read only when the run goes on.
+
+    With ``setup.sensing`` each sample first has the sensors read ``state`` and ``wind``,
+    the estimator correct its estimate with the readings (the sail and rudder angles from
+    the encoders) and the wind estimator turn the apparent wind into the true wind:
+    ``estimate`` and ``wind_estimate`` are what the reference got and what the controller
+    is given (``state`` and ``wind`` themselves without sensing). :meth:`advance` then logs
+    the true state, wind and path errors beside the readings and estimates, and has the
+    estimator predict the next sample with the applied rates.
     """
 
     def __init__(self, setup: Setup, log: Log | None = None) -> None:
@@ -76,6 +90,8 @@ class Episode:
         self.termination = "completed"
         self.done = self.steps <= 0
         self.setup.reference.reset()
+        if self.setup.sensing is not None:
+            self.setup.sensing.reset()
         self._sense()
 
     @property
@@ -86,7 +102,15 @@ class Episode:
     def _sense(self) -> None:
         t = self.k * self._dt
         self.wind: WindSample = self.setup.wind.at(t)
-        self.ref: Reference = self.setup.reference(t, self.state, self.wind)
+        sensing = self.setup.sensing
+        if sensing is None:
+            self.estimate, self.wind_estimate = self.state, self.wind
+        else:
+            x = self.state
+            self.readings = sensing.sensors.measure(self.k, x, self.wind)
+            self.estimate = sensing.estimator.correct(self.readings, x[S.DS], x[S.DR])
+            self.wind_estimate = sensing.wind.update(self.readings, self.estimate)
+        self.ref: Reference = self.setup.reference(t, self.estimate, self.wind_estimate)
 
     def advance(self, rates_radps: np.ndarray, cmd: Command | None = None) -> None:
         """Apply ``rates_radps`` ``[omega_s, omega_r]`` over the current sample (``cmd``:
@@ -94,8 +118,26 @@ class Episode:
         plant, x, t = self.setup.plant, self.state, self.k * self._dt
         rates = plant.limit_rates(x, rates_radps)
         self.rates = rates
+        sensing = self.setup.sensing
         if self.log is not None:
-            self.log.record(self.k, t, x, rates, self.ref, self.wind, cmd or Command(rates))
+            ref = self.ref
+            if sensing is not None:  # the log's path errors are the true position's
+                dx, dy = x[S.X] - self.estimate[S.X], x[S.Y] - self.estimate[S.Y]
+                x_e, y_e = ref.errors_at(dx, dy)
+                ref = replace(ref, x_e_m=x_e, y_e_m=y_e)
+            self.log.record(self.k, t, x, rates, ref, self.wind, cmd or Command(rates))
+            if sensing is not None:
+                self.log.record_sensing(
+                    self.k,
+                    self.readings,
+                    sensing.sensors.true_apparent,
+                    self.estimate,
+                    self.wind_estimate,
+                    sensing.wind.raw,
+                    self.ref,
+                )
+        if sensing is not None:
+            sensing.estimator.predict(rates, self.wind_estimate)
         x = plant.step(x, rates, self.wind)
         self.state = x
         self.k += 1
@@ -119,7 +161,8 @@ def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -
 
     At each sample ``k`` (``t = k T``): ``wind.at(t)``, ``reference(t, x, wind)``,
     ``controller(t, x, ref, wind)``, then the plant integrates one sample with the limited
-    rates, and the log records row ``k`` (:class:`Episode`). The run ends early when the new
+    rates, and the log records row ``k`` (:class:`Episode`; with sensing the reference and
+    the controller get the estimated state and wind instead). The run ends early when the new
     state is non-finite (:attr:`Outcome.DIVERGED`) or its roll exceeds the plant's
     ``capsize_rad`` (:attr:`Outcome.CAPSIZED`); ``Result.outcome`` says which and
     ``Result.termination`` gives the reason in words. ``progress(k, log)`` is called after
@@ -128,13 +171,13 @@ def simulate(setup: Setup, progress: Callable[[int, Log], None] | None = None) -
     controller = setup.controller
     if controller is None:
         raise ValueError("simulate: the setup has no controller (an agent-driven setup)")
-    log = Log(setup.steps)
+    log = Log(setup.steps, sensing=setup.sensing is not None)
     episode = Episode(setup, log)
     controller.reset()
     start = time.perf_counter()
     while not episode.done:
         k = episode.k
-        cmd = controller(episode.t, episode.state, episode.ref, episode.wind)
+        cmd = controller(episode.t, episode.estimate, episode.ref, episode.wind_estimate)
         episode.advance(cmd.rates_radps, cmd)
         if progress is not None:
             progress(k, log)

@@ -1,0 +1,87 @@
+"""True wind from the apparent wind measured on the moving, heeling boat, then filtered.
+
+The vane and anemometer give the apparent wind at the sail point as a body-frame
+*coming-from* vector ``(a_x, a_y) = AWS (cos AWA, sin AWA)``. The model's apparent wind
+(:func:`sailnmpc.model.dynamics.apparent_wind`, spec 2.2) is::
+
+    a_x = V cos(psi_tw - psi) + u - r y_s
+    a_y = V sin(psi_tw - psi) cos(phi) + v + r x_s - p z_s
+
+so with the estimated velocity over ground ``(u, v, p, r)``, roll ``phi`` and heading
+``psi`` the true wind follows exactly (:func:`true_wind_from_apparent`)::
+
+    V cos(psi_tw - psi) = a_x - u + r y_s
+    V sin(psi_tw - psi) = (a_y - v - r x_s + p z_s) / cos(phi)
+
+:class:`WindEstimator` low-passes the result with first-order filters: the direction on its
+unit vector (a circular average, no jump at +-180 deg) with ``wind_direction_tau_s``, the
+speed with ``wind_speed_tau_s`` (ArduPilot's and Southampton's practice: the tack logic needs
+an averaged wind).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sailnmpc.core.state import S
+from sailnmpc.core.types import WindSample
+from sailnmpc.model.params import BoatParams
+from sailnmpc.sensing.sensors import Measurements
+from sailnmpc.sensing.settings import EstimatorSettings
+
+
+def true_wind_from_apparent(
+    awa_rad: float, aws_mps: float, state: np.ndarray, boat: BoatParams
+) -> WindSample:
+    """The true wind (speed m/s, from-direction rad) whose apparent wind at the sail point of
+    a boat in ``state`` (10-entry: velocities, roll, heading) has angle ``awa_rad`` and speed
+    ``aws_mps``: the exact inverse of :func:`sailnmpc.model.dynamics.apparent_wind`."""
+    u, v, p, r = (float(state[i]) for i in (S.U, S.V, S.P, S.R))
+    phi, psi = float(state[S.PHI]), float(state[S.PSI])
+    a_x = aws_mps * math.cos(awa_rad)
+    a_y = aws_mps * math.sin(awa_rad)
+    along = a_x - u + r * boat.sail_y_m
+    across = (a_y - v - r * boat.sail_x_m + p * boat.sail_z_m) / math.cos(phi)
+    return WindSample(math.hypot(along, across), psi + math.atan2(across, along))
+
+
+class WindEstimator:
+    """Filtered true wind from the vane, the anemometer and the state estimate.
+
+    Parameters
+    ----------
+    settings : EstimatorSettings
+        The two filter time constants (s; 0: no filtering).
+    boat : BoatParams
+        The boat model the robot knows (its sail point).
+    dt : float
+        Control sample time (s).
+    """
+
+    def __init__(self, settings: EstimatorSettings, boat: BoatParams, dt: float) -> None:
+        self.boat = boat
+        self._a_dir = dt / (settings.wind_direction_tau_s + dt)
+        self._a_speed = dt / (settings.wind_speed_tau_s + dt)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the filtered wind (the next reading starts it)."""
+        self._c = self._s = self._speed = math.nan
+        self.raw = WindSample(math.nan, math.nan)
+
+    def update(self, meas: Measurements, estimate: np.ndarray) -> WindSample:
+        """The filtered wind after this sample's readings (held when the vane or the
+        anemometer gave none); ``raw`` keeps the unfiltered true wind of the last reading."""
+        if not (math.isnan(meas.vane_rad) or math.isnan(meas.anemometer_mps)):
+            raw = true_wind_from_apparent(meas.vane_rad, meas.anemometer_mps, estimate, self.boat)
+            self.raw = raw
+            c, s = math.cos(raw.from_rad), math.sin(raw.from_rad)
+            if math.isnan(self._c):
+                self._c, self._s, self._speed = c, s, raw.speed_mps
+            else:
+                self._c += self._a_dir * (c - self._c)
+                self._s += self._a_dir * (s - self._s)
+                self._speed += self._a_speed * (raw.speed_mps - self._speed)
+        return WindSample(self._speed, math.atan2(self._s, self._c))
