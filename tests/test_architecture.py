@@ -62,6 +62,18 @@ def test_model_and_environment_import_nothing_above_them():
     assert not bad, sorted(bad)
 
 
+def test_sensing_sits_between_the_model_and_the_loop():
+    graph = _graph()
+    bad = {
+        (mod, dep)
+        for mod, deps in graph.items()
+        if _layer(mod) == "sensing"
+        for dep in deps
+        if _layer(dep) not in ("core", "model", "sensing", "codegen")
+    }
+    assert not bad, sorted(bad)
+
+
 def test_core_imports_nothing_of_the_package():
     graph = _graph()
     bad = {(m, d) for m, deps in graph.items() if m.startswith("sailnmpc.core") for d in deps}

@@ -101,6 +101,16 @@ CASES = [
         [],
         ["wind.speed_mps", "60"],
     ),
+    # [sensors] (issue 17): ranges, unknown keys, presets, the estimator sub-table
+    ("sensors-negative", _append("[sensors]\ngps_noise_m = -1.0\n"), [], ["sensors.gps_noise_m"]),
+    ("sensors-unknown", _append("[sensors]\nlidar_hz = 5.0\n"), [], ["sensors.lidar_hz"]),
+    ("sensors-preset", _append('[sensors]\npreset = "perfect"\n'), [], ["sensors.preset"]),
+    (
+        "sensors-estimator",
+        _append("[sensors.estimator]\ninternal_step_s = 0.0\n"),
+        [],
+        ["{file}", "sensors.estimator.internal_step_s"],
+    ),
     # item 6: boat and limits errors name the file
     (
         "boat-added-mass",

@@ -117,6 +117,8 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
     score = mission_metrics(scen, result)
     if score is not None:  # a [mission] or a course of marks (issue 16)
         m["score"] = score
+    if scen.sensors is not None:
+        m["sensing"] = metrics.sensing_metrics(result)
     expanded = scen.model_dump(mode="json")
     if controller is not None:
         expanded["controller"] = controller.model_dump(mode="json")
@@ -171,7 +173,8 @@ def write_run(
     """Write ``timeseries.csv``, ``timing.csv`` (the wall-clock columns), ``summary.json``,
     ``track_wgs84.csv`` when the scenario has a ``[geography]``
     (:mod:`~sailnmpc.analysis.wgs84_track`) and the figures (in ``figure_format``; see
-    :func:`sailnmpc.analysis.figures.write_run_figures`) into folder ``out``."""
+    :func:`sailnmpc.analysis.figures.write_run_figures`) into folder ``out`` (with sensors also
+    ``sensing``: true vs estimated track and wind direction)."""
     written = [out / "timeseries.csv", out / "timing.csv", out / "summary.json"]
     written[0].write_text(result.to_csv_text())
     written[1].write_text(result.timing_csv_text())

@@ -2,8 +2,8 @@
 redrawn from ``timeseries.csv`` by ``sailnmpc report DIR --window T0:T1 --format svg``.
 
 A run folder gets ``states``, ``track`` (with the close-up windows marked), ``errors``
-(trajectory runs) and ``closeup-tack`` / ``closeup-corner`` (see
-:mod:`sailnmpc.analysis.closeup`); a window draws ``states``, ``track`` and ``errors`` over
+(trajectory runs), ``closeup-tack`` / ``closeup-corner`` (see
+:mod:`sailnmpc.analysis.closeup`) and, with sensors, ``sensing``; a window draws ``states``, ``track`` and ``errors`` over
 that window only (at full resolution up to :data:`~sailnmpc.analysis.plots.MAX_FULL_POINTS`
 samples).
 """
@@ -56,6 +56,8 @@ def write_run_figures(
     for name, win in closeups.items():
         path = out / f"closeup-{name}.{ext}"
         written.append(closeup.closeup_figure(result, path, win, spec, name))
+    if "x_est_m" in result.columns:  # a run with sensors (docs/sensing.md)
+        written.append(plots.sensing_figure(result, out / f"sensing.{ext}", spec.title, window))
     return written
 
 

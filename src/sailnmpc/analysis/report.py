@@ -54,6 +54,9 @@ _CAPTIONS = {  # by file stem; also the order of the figures on the page (others
     "errors": "Position and tracking errors x_e (along-track) and y_e (cross-track) "
     "(like Fig. 13), with the corridor bounds.",
     "polar": "Steady-state speed polar and no-go zone.",
+    "sensing": "Sensors and estimator: (a) true and estimated track with the GPS fixes, "
+    "(b) true, raw and estimated true-wind direction, (c) position error of the estimate "
+    "and of the raw GPS.",
 }
 _MIME = {FigureFormat.PNG: "image/png", FigureFormat.SVG: "image/svg+xml"}
 

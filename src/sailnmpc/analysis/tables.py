@@ -162,4 +162,18 @@ def run_tables(metrics: dict, paper: dict) -> str:
         parts.append(phase_tables(metrics, paper))
     if "legs" in metrics:
         parts.append(table9(metrics, paper))
+    if "sensing" in metrics:
+        parts.append(sensing_table(metrics["sensing"]))
     return "\n\n".join(parts)
+
+
+def sensing_table(m: dict) -> str:
+    """The RMS errors of the estimates of a run with sensors (``metrics["sensing"]``)."""
+    rows = [
+        ["position (m)", _fmt(m["position_rms_m"]), _fmt(m["gps_rms_m"])],
+        ["heading (deg)", _fmt(m["heading_rms_deg"]), "-"],
+        ["true-wind direction (deg)", _fmt(m["wind_from_rms_deg"]), _fmt(m["wind_from_raw_rms_deg"])],
+        ["wind speed (m/s)", _fmt(m["wind_speed_rms_mps"]), "-"],
+        ["surge u (m/s)", _fmt(m["u_rms_mps"]), "-"],
+    ]
+    return "Estimates: RMS errors\n" + _grid(["quantity", "estimate", "raw reading"], rows)

@@ -16,7 +16,9 @@ so with the estimated velocity over ground ``(u, v, p, r)``, roll ``phi`` and he
 :class:`WindEstimator` low-passes the result with first-order filters: the direction on its
 unit vector (a circular average, no jump at +-180 deg) with ``wind_direction_tau_s``, the
 speed with ``wind_speed_tau_s`` (ArduPilot's and Southampton's practice: the tack logic needs
-an averaged wind).
+an averaged wind). Until a filter has seen ``tau / dt`` readings it is the running mean of
+them (gain ``max(dt / (tau + dt), 1 / n)`` at the ``n``-th reading), so the first noisy
+reading does not linger.
 """
 
 from __future__ import annotations
@@ -69,6 +71,7 @@ class WindEstimator:
     def reset(self) -> None:
         """Forget the filtered wind (the next reading starts it)."""
         self._c = self._s = self._speed = math.nan
+        self._readings = 0
         self.raw = WindSample(math.nan, math.nan)
 
     def update(self, meas: Measurements, estimate: np.ndarray) -> WindSample:
@@ -78,10 +81,13 @@ class WindEstimator:
             raw = true_wind_from_apparent(meas.vane_rad, meas.anemometer_mps, estimate, self.boat)
             self.raw = raw
             c, s = math.cos(raw.from_rad), math.sin(raw.from_rad)
+            self._readings += 1
             if math.isnan(self._c):
                 self._c, self._s, self._speed = c, s, raw.speed_mps
-            else:
-                self._c += self._a_dir * (c - self._c)
-                self._s += self._a_dir * (s - self._s)
-                self._speed += self._a_speed * (raw.speed_mps - self._speed)
+            else:  # a running mean until the filter's memory is full
+                a_dir = max(self._a_dir, 1.0 / self._readings)
+                self._c += a_dir * (c - self._c)
+                self._s += a_dir * (s - self._s)
+                a_speed = max(self._a_speed, 1.0 / self._readings)
+                self._speed += a_speed * (raw.speed_mps - self._speed)
         return WindSample(self._speed, math.atan2(self._s, self._c))
