@@ -78,7 +78,9 @@ def test_sensor_rates_latency_and_noise_levels():
     assert np.isnan(reads[:2]).all() and reads[2] == 0.0 and reads[4] == 2.0
     assert np.isnan(reads[3]) and np.isnan(reads[5])
     noisy = Sensors(SensorSettings(), BOAT, dt, seed=2)
-    psi = np.array([noisy.measure(k, _state(), WindSample(10.0, 0.0)).compass_rad for k in range(4000)])
+    psi = np.array(
+        [noisy.measure(k, _state(), WindSample(10.0, 0.0)).compass_rad for k in range(4000)]
+    )
     assert np.std(psi) == pytest.approx(math.radians(1.0), rel=0.05)
 
 

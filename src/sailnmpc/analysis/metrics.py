@@ -268,6 +268,9 @@ def sensing_metrics(result: Result) -> dict[str, float]:
         "v_rms_mps": _rms(result["v_est_mps"] - result["v_mps"]),
         "wind_speed_rms_mps": _rms(result["wind_speed_est_mps"] - result["wind_speed_mps"]),
     }
-    for key, col in (("wind_from_rms_deg", "wind_from_est_rad"), ("wind_from_raw_rms_deg", "wind_from_raw_rad")):
+    for key, col in (
+        ("wind_from_rms_deg", "wind_from_est_rad"),
+        ("wind_from_raw_rms_deg", "wind_from_raw_rad"),
+    ):
         out[key] = _rms(np.degrees(_wrap(result[col] - result["wind_from_rad"])))
     return out

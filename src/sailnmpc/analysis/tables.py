@@ -172,7 +172,11 @@ def sensing_table(m: dict) -> str:
     rows = [
         ["position (m)", _fmt(m["position_rms_m"]), _fmt(m["gps_rms_m"])],
         ["heading (deg)", _fmt(m["heading_rms_deg"]), "-"],
-        ["true-wind direction (deg)", _fmt(m["wind_from_rms_deg"]), _fmt(m["wind_from_raw_rms_deg"])],
+        [
+            "true-wind direction (deg)",
+            _fmt(m["wind_from_rms_deg"]),
+            _fmt(m["wind_from_raw_rms_deg"]),
+        ],
         ["wind speed (m/s)", _fmt(m["wind_speed_rms_mps"]), "-"],
         ["surge u (m/s)", _fmt(m["u_rms_mps"]), "-"],
     ]

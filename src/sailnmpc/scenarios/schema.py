@@ -39,7 +39,6 @@ from sailnmpc.scenarios.bounds import (
 )
 from sailnmpc.scenarios.geo_schema import GeographySection, MissionSection, check_geography
 from sailnmpc.scenarios.presets import apply_preset
-from sailnmpc.scenarios.sensing_schema import SensorsSection
 from sailnmpc.scenarios.sections import (
     CheckedSection,
     GeneratedSection,
@@ -48,6 +47,7 @@ from sailnmpc.scenarios.sections import (
     setting_key,
     settings_section,
 )
+from sailnmpc.scenarios.sensing_schema import SensorsSection
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]

@@ -10,12 +10,17 @@ wind, and its Jacobian ``A = d x_{k+1} / d x_k`` from CasADi's algorithmic diffe
 one compiled C Function for both (:mod:`sailnmpc.codegen`); ``P <- A P A^T + Q dt`` with a
 diagonal ``Q`` (white accelerations: the gusts and direction noise the estimated wind does
 not carry). Correction: every reading is a direct, independent measurement of one state
-entry (``H`` a unit row), applied as a sequence of scalar updates (no matrix inverse); the
-compass innovation is wrapped to (-pi, pi]. A GPS fix describes the boat ``L`` samples
-earlier (the latency): its innovation is taken against the position estimate of that
-sample, kept in a short delay line that every later position correction also shifts, and
-the gain is the current one (the error's propagation over the ``L`` samples is taken as the
-identity; exact for ``L = 0``).
+entry (``H`` rows of the identity), applied in one batch update (the same as a sequence of
+scalar updates, the noises being independent); the compass innovation is wrapped to
+(-pi, pi]. A GPS fix describes the boat ``L`` samples earlier (the latency): its innovation
+is taken against the position estimate of that sample, kept in a short delay line that
+every later position correction also shifts, and the gain is the current one (the error's
+propagation over the ``L`` samples is taken as the identity; exact for ``L = 0``).
+
+Output: the filter's state, except that its position corrections reach the output through a
+first-order lag of ``output_tau_s`` (the output position is the filter's minus the part of
+the past corrections not yet passed on, which decays by ``exp(-dt / tau)`` per sample), so
+the guidance sees a position that moves smoothly instead of stepping at every GPS fix.
 
 Why our own EKF rather than filterpy: the prediction must be the package's one model (the
 same CasADi expression as the plant and the NMPC, spec 2), with exact Jacobians compiled to C;
@@ -41,6 +46,8 @@ from sailnmpc.sensing.settings import SensorSettings
 
 #: the estimated entries of the simulation state (the first eight: S.U ... S.Y)
 N_EST = 8
+_P, _R, _PHI, _PSI, _X, _Y = (int(i) for i in (S.P, S.R, S.PHI, S.PSI, S.X, S.Y))
+_DS, _DR = int(S.DS), int(S.DR)
 #: the smallest measurement variance used (noise-free sensors keep the update well posed)
 _MIN_VARIANCE = 1e-12
 
@@ -95,46 +102,72 @@ class StateEstimator:
         p0 += [max(s.gps_noise_m, 0.1)] * 2
         self._p0 = np.diag(np.square(p0))
         self._x0 = np.array(initial_state, dtype=float)
+        tau = est.output_tau_s
+        self._decay = math.exp(-dt / tau) if tau > 0.0 else 0.0
         self.reset()
 
     def reset(self) -> None:
         """Start again from the initial state and covariance."""
         self.x = self._x0.copy()
         self.P = self._p0.copy()
-        self._history: list[tuple[float, float]] = []
+        self._history = np.zeros((0, 2))  # the last position estimates, oldest first
+        self._filled = 0
+        self._lag = np.zeros(2)  # position corrections not yet passed on to the output
 
-    def _scalar_update(self, i: int, innovation: float, variance: float) -> None:
-        """Kalman update with the direct measurement of entry ``i`` (``H = e_i``)."""
-        P = self.P
-        gain = P[:, i] / (P[i, i] + variance)
-        before = self.x[S.X], self.x[S.Y]
-        self.x[:N_EST] += gain * innovation
-        self.P = P - np.outer(gain, P[i, :])
-        dx, dy = self.x[S.X] - before[0], self.x[S.Y] - before[1]
-        if dx or dy:  # the delay line moves with every position correction
-            self._history = [(hx + dx, hy + dy) for hx, hy in self._history]
+    def _remember(self, keep: int) -> None:
+        """Append the present position estimate to the delay line of ``keep`` entries."""
+        if self._history.shape[0] != keep:
+            self._history, self._filled = np.zeros((keep, 2)), 0
+        h = self._history
+        h[:-1] = h[1:]
+        h[-1] = self.x[_X : _Y + 1]
+        self._filled = min(self._filled + 1, keep)
 
     def correct(self, meas: Measurements, sail_rad: float, rudder_rad: float) -> np.ndarray:
         """Apply this sample's readings; the encoders give the actuator angles. Returns the
-        10-entry estimate (a copy)."""
-        self._history.append((float(self.x[S.X]), float(self.x[S.Y])))
-        del self._history[: -(meas.gps_delay + 1)]
+        10-entry estimate (a copy).
+
+        The readings are independent direct measurements (``H`` rows of the identity), so
+        the one batch update below equals the sequence of scalar updates, one per reading.
+        """
         x = self.x
+        keep = meas.gps_delay + 1
+        self._remember(keep)
+        rows: list[int] = []
+        innov: list[float] = []
+        var: list[float] = []
         if not math.isnan(meas.compass_rad):
-            innov = wrap_angle(meas.compass_rad - x[S.PSI])
-            self._scalar_update(S.PSI, innov, self._var["compass"])
+            rows.append(_PSI)
+            innov.append(wrap_angle(meas.compass_rad - x[_PSI]))
+            var.append(self._var["compass"])
         if not math.isnan(meas.gyro_r_radps):
-            self._scalar_update(S.P, meas.gyro_p_radps - x[S.P], self._var["gyro"])
-            self._scalar_update(S.R, meas.gyro_r_radps - x[S.R], self._var["gyro"])
+            rows += [_P, _R]
+            innov += [meas.gyro_p_radps - x[_P], meas.gyro_r_radps - x[_R]]
+            var += [self._var["gyro"]] * 2
         if not math.isnan(meas.roll_rad):
-            self._scalar_update(S.PHI, meas.roll_rad - x[S.PHI], self._var["roll"])
-        if not math.isnan(meas.gps_x_m) and len(self._history) == meas.gps_delay + 1:
-            then_x, _ = self._history[0]
-            self._scalar_update(S.X, meas.gps_x_m - then_x, self._var["gps"])
-            _, then_y = self._history[0]
-            self._scalar_update(S.Y, meas.gps_y_m - then_y, self._var["gps"])
-        self.x[S.DS], self.x[S.DR] = sail_rad, rudder_rad
-        return self.x.copy()
+            rows.append(_PHI)
+            innov.append(meas.roll_rad - x[_PHI])
+            var.append(self._var["roll"])
+        if not math.isnan(meas.gps_x_m) and self._filled == keep:
+            then_x, then_y = self._history[0]  # the estimate when the fix was taken
+            rows += [_X, _Y]
+            innov += [meas.gps_x_m - then_x, meas.gps_y_m - then_y]
+            var += [self._var["gps"]] * 2
+        self._lag *= self._decay
+        if rows:
+            P = self.P
+            p_h = P[:, rows]  # P H^T
+            gain = np.linalg.solve(p_h[rows, :] + np.diag(var), p_h.T).T  # P H^T S^-1
+            step = gain @ np.array(innov)
+            x[:N_EST] += step
+            self.P = P - gain @ p_h.T
+            self._history += step[_X : _Y + 1]  # the delay line moves with the correction
+            if self._decay > 0.0:
+                self._lag += step[_X : _Y + 1]
+        x[_DS], x[_DR] = sail_rad, rudder_rad
+        out = x.copy()
+        out[_X : _Y + 1] -= self._lag
+        return out
 
     def predict(self, rates: np.ndarray, wind: WindSample) -> None:
         """Propagate the estimate over one sample with the applied ``rates`` (rad/s) in the

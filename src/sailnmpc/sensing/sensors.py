@@ -51,7 +51,9 @@ class Measurements:
     anemometer_mps: float
 
 
-def true_apparent_wind(state: np.ndarray, wind: WindSample, boat: BoatParams) -> tuple[float, float]:
+def true_apparent_wind(
+    state: np.ndarray, wind: WindSample, boat: BoatParams
+) -> tuple[float, float]:
     """The apparent-wind angle (rad, body frame) and speed (m/s) at the sail point of a boat
     in ``state`` (10-entry) in the true ``wind`` (spec 2.2)."""
     nu = (float(state[S.U]), float(state[S.V]), float(state[S.P]), float(state[S.R]))
@@ -95,8 +97,10 @@ class Sensors:
                 s.anemometer_noise_mps,
             ]
         )
-        rates = (s.gps_rate_hz, s.compass_rate_hz, s.gyro_rate_hz, s.roll_rate_hz)
-        rates += (s.vane_rate_hz, s.anemometer_rate_hz)
+        rates = (s.gps_rate_hz, s.compass_rate_hz, s.gyro_rate_hz, s.roll_rate_hz) + (
+            s.vane_rate_hz,
+            s.anemometer_rate_hz,
+        )
         self._per_sample = [min(1.0, f * dt) for f in rates]
         self.reset()
 

@@ -26,6 +26,11 @@ class EstimatorSettings:
     ``internal_step_s`` is the RK4 step of the prediction. ``wind_direction_tau_s`` and
     ``wind_speed_tau_s`` are the time constants (s) of the first-order low-pass of the
     true-wind direction (on its unit vector: a circular average) and speed.
+    ``output_tau_s`` (0: off) smooths the position the guidance and the controller get: each
+    GPS correction of the filter reaches the output over this time constant instead of in
+    one step (the filter itself is not changed). Measured on the comb (README, "Sensors and
+    estimator"): without it the 5 Hz correction steps make the Lyapunov speed law jump
+    (u_d changes by 0.13 m/s RMS from sample to sample, 0.04 with 3 s).
     """
 
     accel_noise_mps2: float = setting(0.05, gt=0.0)
@@ -34,6 +39,7 @@ class EstimatorSettings:
     internal_step_s: float = setting(0.05, gt=0.0, le=1.0)
     wind_direction_tau_s: float = setting(5.0, ge=0.0)
     wind_speed_tau_s: float = setting(1.0, ge=0.0)
+    output_tau_s: float = setting(3.0, ge=0.0)
 
 
 @dataclass(frozen=True)
