@@ -145,3 +145,38 @@ def test_sweep_adds_a_sensors_table_and_varies_its_keys(scenario_file, tmp_path,
         rms[summary["scenario"]["sensors"]["gps_noise_m"]] = summary["metrics"]["sensing"]
     assert set(rms) == {0.5, 3.0}
     assert rms[0.5]["gps_rms_m"] < rms[3.0]["gps_rms_m"]
+
+
+def test_output_lag_smooths_the_position_without_changing_the_filter():
+    import dataclasses
+
+    from sailnmpc.sensing.estimator import StateEstimator
+    from sailnmpc.sensing.sensors import Measurements
+    from sailnmpc.sensing.settings import EstimatorSettings
+
+    def estimator(tau: float) -> StateEstimator:
+        est = dataclasses.replace(EstimatorSettings(), output_tau_s=tau)
+        settings = SensorSettings(gps_latency_s=0.0, estimator=est)
+        return StateEstimator(settings, BOAT, 0.1, _state(u=1.0, psi=math.radians(90.0)))
+
+    nan = math.nan
+    plain, lagged = estimator(0.0), estimator(3.0)
+    steps: dict[float, list[float]] = {0.0: [], 3.0: []}
+    last = {0.0: 0.0, 3.0: 0.0}
+    behind = []  # lagged output minus its filter's position (m)
+    for k in range(200):
+        fix = 1.0 if k < 100 and k % 2 == 0 else nan  # GPS 1 m north of the estimate, 5 Hz
+        for tau, est in ((0.0, plain), (3.0, lagged)):
+            gps_x = est.x[S.X] + fix
+            meas = Measurements(gps_x, est.x[S.Y], 0, nan, nan, nan, nan, nan, nan)
+            out = est.correct(meas, 0.0, 0.0)
+            steps[tau].append(abs(out[S.X] - last[tau]))
+            last[tau] = out[S.X]
+            if tau:
+                behind.append(out[S.X] - est.x[S.X])
+            est.predict(np.zeros(2), WindSample(12.0, 0.0))
+        np.testing.assert_array_equal(plain.x, lagged.x)  # the filter itself is the same
+    assert max(steps[3.0][1:100]) < 0.5 * max(steps[0.0][1:100])
+    # after the last fix the output catches up with the filter as exp(-t / 3 s)
+    assert abs(behind[-1]) == pytest.approx(abs(behind[100]) * math.exp(-9.9 / 3.0), rel=1e-9)
+    assert abs(behind[100]) > 0.05
