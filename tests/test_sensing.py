@@ -4,6 +4,7 @@ determinism, the estimate beats the raw GPS, and the loop without sensors is unc
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -17,8 +18,9 @@ from sailnmpc.core.state import N_SIM_STATE, S
 from sailnmpc.core.types import WindSample
 from sailnmpc.model.dynamics import NumpyMath, apparent_wind
 from sailnmpc.model.params import BoatParams
-from sailnmpc.sensing.sensors import Sensors
-from sailnmpc.sensing.settings import SensorSettings
+from sailnmpc.sensing.estimator import StateEstimator
+from sailnmpc.sensing.sensors import Measurements, Sensors
+from sailnmpc.sensing.settings import EstimatorSettings, SensorSettings
 from sailnmpc.sensing.wind_estimate import true_wind_from_apparent
 from sailnmpc.sim.log import COLUMN_NAMES, SENSING_COLUMNS
 from tests.test_campaign import TINY, sweep_main
@@ -148,12 +150,6 @@ def test_sweep_adds_a_sensors_table_and_varies_its_keys(scenario_file, tmp_path,
 
 
 def test_output_lag_smooths_the_position_without_changing_the_filter():
-    import dataclasses
-
-    from sailnmpc.sensing.estimator import StateEstimator
-    from sailnmpc.sensing.sensors import Measurements
-    from sailnmpc.sensing.settings import EstimatorSettings
-
     def estimator(tau: float) -> StateEstimator:
         est = dataclasses.replace(EstimatorSettings(), output_tau_s=tau)
         settings = SensorSettings(gps_latency_s=0.0, estimator=est)
