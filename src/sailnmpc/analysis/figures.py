@@ -3,9 +3,9 @@ redrawn from ``timeseries.csv`` by ``sailnmpc report DIR --window T0:T1 --format
 
 A run folder gets ``states``, ``track`` (with the close-up windows marked), ``errors``
 (trajectory runs), ``closeup-tack`` / ``closeup-corner`` (see
-:mod:`sailnmpc.analysis.closeup`) and, with sensors, ``sensing``; a window draws ``states``, ``track`` and ``errors`` over
-that window only (at full resolution up to :data:`~sailnmpc.analysis.plots.MAX_FULL_POINTS`
-samples).
+:mod:`sailnmpc.analysis.closeup`) and, with sensors, ``sensing``; a window draws ``states``,
+``track``, ``errors`` (and ``sensing``) over that window only (at full resolution up to
+:data:`~sailnmpc.analysis.plots.MAX_FULL_POINTS` samples).
 """
 
 from __future__ import annotations
