@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from sailnmpc.analysis import closeup, plots
+from sailnmpc.analysis import closeup, plots, sensing_plots
 from sailnmpc.analysis.formats import FigureFormat
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.log import Result
@@ -57,7 +57,8 @@ def write_run_figures(
         path = out / f"closeup-{name}.{ext}"
         written.append(closeup.closeup_figure(result, path, win, spec, name))
     if "x_est_m" in result.columns:  # a run with sensors (docs/sensing.md)
-        written.append(plots.sensing_figure(result, out / f"sensing.{ext}", spec.title, window))
+        path = out / f"sensing.{ext}"
+        written.append(sensing_plots.sensing_figure(result, path, spec.title, window))
     return written
 
 
