@@ -15,7 +15,7 @@ from sailnmpc.analysis.metrics import sensing_metrics
 from sailnmpc.api import load_scenario, simulate_scenario
 from sailnmpc.campaign.edit import apply_overrides
 from sailnmpc.core.state import N_SIM_STATE, S
-from sailnmpc.core.types import WindSample
+from sailnmpc.core.types import CurrentSample, WindSample
 from sailnmpc.model.dynamics import NumpyMath, apparent_wind
 from sailnmpc.model.params import BoatParams
 from sailnmpc.sensing.estimator import StateEstimator
@@ -69,6 +69,33 @@ def test_true_wind_inverts_the_models_apparent_wind_on_a_moving_rolling_turning_
         assert math.remainder(est.from_rad - origin, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
 
 
+def test_true_wind_in_a_current_by_hand():
+    # heading north at rest in the water, set north at 1 m/s by the current, wind 3 m/s from
+    # south: over ground the boat runs before the wind at 1 m/s, so the vane sees 2 m/s astern
+    x = _state(psi=0.0)
+    current = CurrentSample(north_mps=1.0)
+    wind = true_wind_from_apparent(math.pi, 2.0, x, BOAT, current)
+    assert wind.speed_mps == pytest.approx(3.0, abs=1e-12)
+    assert math.remainder(wind.from_rad - math.pi, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    # blind to the current the same reading gives the 2 m/s relative to the water
+    assert true_wind_from_apparent(math.pi, 2.0, x, BOAT).speed_mps == pytest.approx(2.0)
+
+
+def test_true_wind_inverts_the_models_apparent_wind_in_a_current():
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        u, v, p, r = rng.uniform(-0.5, 3.0), *rng.uniform(-0.4, 0.4, size=3)
+        phi, psi = rng.uniform(-0.6, 0.6), rng.uniform(-4.0, 4.0)
+        speed, origin = rng.uniform(2.0, 20.0), rng.uniform(-math.pi, math.pi)
+        c = CurrentSample(*rng.uniform(-1.0, 1.0, size=2))
+        x = _state(u=u, v=v, p=p, r=r, phi=phi, psi=psi)
+        flow = (c.north_mps, c.east_mps)
+        a_x, a_y = apparent_wind(NumpyMath, (u, v, p, r), phi, psi, speed, origin, BOAT, flow)
+        est = true_wind_from_apparent(math.atan2(a_y, a_x), math.hypot(a_x, a_y), x, BOAT, c)
+        assert est.speed_mps == pytest.approx(speed, rel=1e-12)
+        assert math.remainder(est.from_rad - origin, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+
+
 def test_sensor_rates_latency_and_noise_levels():
     dt = 0.1
     delayed = Sensors(SensorSettings(gps_noise_m=0.0), BOAT, dt, seed=1)  # 5 Hz, 0.2 s late
@@ -115,6 +142,18 @@ def test_noise_free_sensing_reproduces_the_true_state():
     dx = res["x_m"] - res["x_est_m"]
     np.testing.assert_allclose(res["x_e_m"] - res["x_e_est_m"], dy, atol=1e-9)
     np.testing.assert_allclose(res["y_e_m"] - res["y_e_est_m"], -dx, atol=1e-9)
+
+
+def test_noise_free_sensing_in_a_known_current_reproduces_the_true_state():
+    # the EKF predicts with the scenario's current and the wind estimate subtracts it: with
+    # ideal sensors both stay close (0.3 m/s across leg 1, 40 s: position RMS 0.014 m, against
+    # 0.010 m in still water and 0.28 m for a filter blind to the current)
+    sets = {"current.kind": "constant", "current.speed_mps": 0.3, "current.towards_deg": 0.0}
+    scen, base = _comb(40.0, **{"sensors.preset": "ideal", **sets})
+    m = sensing_metrics(simulate_scenario(scen, base))
+    assert m["position_rms_m"] < 0.02
+    assert m["u_rms_mps"] < 0.02 and m["v_rms_mps"] < 0.01
+    assert m["wind_from_raw_rms_deg"] < 0.2
 
 
 def test_estimate_beats_raw_gps_and_filtered_wind_beats_raw_wind():

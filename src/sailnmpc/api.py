@@ -117,6 +117,9 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
     score = mission_metrics(scen, result)
     if score is not None:  # a [mission] or a course of marks (issue 16)
         m["score"] = score
+    mission = getattr(reference, "mission_summary", None)
+    if mission is not None:  # waypoint courses and station keeping (issue 16)
+        m["mission"] = mission()
     if scen.sensors is not None:
         m["sensing"] = metrics.sensing_metrics(result)
     expanded = scen.model_dump(mode="json")
@@ -136,26 +139,23 @@ def summarize(scen: schema.Scenario, result: Result, controller: Any | None = No
 def run_warnings(scen: schema.Scenario, result: Result) -> tuple[list[dict], list[str]]:
     """``(unsailable, warnings)`` of a run for ``summary.json``.
 
-    ``unsailable`` lists the set-points inside the no-go zone
-    (:func:`sailnmpc.scenarios.checks.unsailable_setpoints`); ``warnings`` has one line for
-    each of them that the reference source does not report itself (a set-point sailed
-    close-hauled instead, :mod:`sailnmpc.guidance.feasible`), then the ``notices`` (one-line
-    strings) that the run's reference source and controller gathered, if they have that
-    attribute, then one line counting CasADi's withheld warnings.
+    ``unsailable`` lists the set-points inside the no-go zone, from the one detector
+    (:func:`sailnmpc.scenarios.checks.unsailable_setpoints`, which the set-point schedule
+    also sails by); ``warnings`` has one line for each of them, then the ``notices``
+    (one-line strings) that the run's reference source and controller gathered, if they
+    have that attribute and the line is not there yet (a set-point sailed close-hauled is
+    both), then one line counting CasADi's withheld warnings.
     """
     setup = result.extra.get("setup")
-    unsailable = checks.unsailable_setpoints(scen, setup.wind if setup is not None else None)
+    found = checks.unsailable_setpoints(scen, setup.wind if setup is not None else None)
     notices = [
         str(n)
         for part in ((setup.reference, setup.controller) if setup is not None else ())
         for n in getattr(part, "notices", ())
     ]
-    warnings = [
-        checks.unsailable_warning(e)
-        for e in unsailable
-        if not any(n.startswith(e["field"] + " ") for n in notices)
-    ]
+    warnings = [e.warning() for e in found]  # a set-point sailed close-hauled: also a notice
     warnings += [n for n in dict.fromkeys(notices) if n not in warnings]
+    unsailable = [e.to_json_dict() for e in found]
     casadi_warnings = result.extra.get("casadi_warnings")
     if casadi_warnings is not None and casadi_warnings.count:
         warnings.append(casadi_warnings.summary())
@@ -189,9 +189,11 @@ def write_run(
     if figures:
         from sailnmpc.analysis import closeup  # matplotlib only when figures are drawn
         from sailnmpc.analysis.figures import write_run_figures
+        from sailnmpc.analysis.plots import mission_circles
 
         spec = closeup.FigureSpec.from_scenario(summary["scenario"])
-        written += write_run_figures(result, out, spec, figure_format)
+        circles = mission_circles(summary)
+        written += write_run_figures(result, out, spec, figure_format, circles=circles)
     return written
 
 

@@ -56,6 +56,17 @@ class ReducedTarget:
         Whether the course lies inside the no-go zone (sailed by tacking).
     wind_speed_mps, wind_from_rad : float
         The mean wind the reach was computed for (m/s, rad).
+    current_mps, current_towards_rad : float
+        The mean current the reach over ground was computed for (m/s, rad; 0: none,
+        :func:`~sailnmpc.guidance.set_drift.reach_over_ground`). A reach of 0 is a course
+        the boat cannot make good at all: the current sets it back faster than it sails.
+    too_slow : bool
+        The reference speed is *below* the slowest the boat can sail along the course with its
+        wing fully eased (``reachable_mps``; a current setting it to windward makes it bear
+        away, :func:`~sailnmpc.guidance.set_drift.slowest_over_ground`); ``target_mps`` is
+        then above the request.
+    leg : int
+        The leg's index (-1: not a leg).
     """
 
     what: str
@@ -66,20 +77,54 @@ class ReducedTarget:
     upwind: bool
     wind_speed_mps: float
     wind_from_rad: float
+    current_mps: float = 0.0
+    current_towards_rad: float = 0.0
+    too_slow: bool = False
+    leg: int = -1
+
+    @property
+    def unreachable(self) -> bool:
+        """True when the course cannot be made good at all (reach 0)."""
+        return self.reachable_mps <= 0.0 and not self.too_slow
 
     def notice(self) -> str:
         """One line for the run's warnings."""
         how = "by tacking" if self.upwind else "on that course"
+        if self.current_mps > 0.0:
+            how += (
+                f" in a current of {self.current_mps:.3g} m/s towards "
+                f"{math.degrees(self.current_towards_rad) % 360.0:.0f} deg"
+            )
+        if self.too_slow:
+            return (
+                f"{self.what} = {self.requested_mps:g} m/s is below the slowest the boat can "
+                f"sail with its wing eased {how} in {self.wind_speed_mps:.3g} m/s of wind from "
+                f"{math.degrees(self.wind_from_rad) % 360.0:.0f} deg "
+                f"({self.reachable_mps:.3f} m/s): tracking {self.target_mps:.3f} m/s instead"
+            )
+        if self.unreachable:
+            return (
+                f"{self.what} = {self.requested_mps:g} m/s is unreachable: the boat cannot make "
+                f"good any speed {how} in {self.wind_speed_mps:.3g} m/s of wind from "
+                f"{math.degrees(self.wind_from_rad) % 360.0:.0f} deg: tracking "
+                f"{self.target_mps:.3f} m/s"
+            )
         return (
             f"{self.what} = {self.requested_mps:g} m/s is beyond what the boat can make good "
             f"{how} in {self.wind_speed_mps:.3g} m/s of wind from "
             f"{math.degrees(self.wind_from_rad) % 360.0:.0f} deg ({self.reachable_mps:.3f} m/s; "
-            f"best VMG {self.best_vmg_mps:.3f} m/s): tracking {self.target_mps:.3f} m/s instead"
+            f"best VMG {self.best_vmg_mps:.3f} m/s): "
+            + (
+                "tracking it as given (guidance.target_fraction = 0)"
+                if self.target_mps == self.requested_mps
+                else f"tracking {self.target_mps:.3f} m/s instead"
+            )
         )
 
     def to_json_dict(self) -> dict[str, float | str | bool]:
-        """JSON-ready fields (``summary.json`` ``reduced_targets``)."""
-        return {
+        """JSON-ready fields (``summary.json`` ``reduced_targets``; the current's only with
+        one)."""
+        out: dict[str, float | str | bool] = {
             "field": self.what,
             "requested_mps": self.requested_mps,
             "reachable_mps": round(self.reachable_mps, 6),
@@ -89,6 +134,12 @@ class ReducedTarget:
             "wind_speed_mps": self.wind_speed_mps,
             "wind_from_deg": round(math.degrees(self.wind_from_rad), 6),
         }
+        if self.current_mps > 0.0:
+            out["current_mps"] = round(self.current_mps, 6)
+            out["current_towards_deg"] = round(math.degrees(self.current_towards_rad), 6)
+            out["unreachable"] = self.unreachable
+            out["too_slow"] = self.too_slow
+        return out
 
 
 def made_good(polar: Polar, twa_rad: float, along_rad: float, scale: float = 1.0) -> float:
@@ -101,18 +152,39 @@ def made_good(polar: Polar, twa_rad: float, along_rad: float, scale: float = 1.0
     return u * math.cos(a) - v * math.cos(polar.roll_at(twa_rad)) * math.sin(a)
 
 
-def tacking_made_good(polar: Polar, course_twa_rad: float, board_rad: float, scale: float) -> float:
-    """Speed made good (m/s) along a course ``course_twa_rad`` off the wind by boards at
-    ``+-board_rad`` off the wind, their time shares chosen so that the cross-course velocities
-    cancel (no tack losses)."""
+def tacking_made_good(
+    polar: Polar, course_twa_rad: float, board_rad: float, scale: float, cross_mps: float = 0.0
+) -> float:
+    """Speed made good (m/s) through the water along a course ``course_twa_rad`` off the wind
+    by boards at ``+-board_rad`` off the wind, their time shares chosen so that the
+    cross-course velocities over ground cancel (no tack losses); ``cross_mps`` is a current
+    across the course (m/s, positive to its right), which shifts the shares, not the boards'
+    speed along it."""
     along, cross = [], []
     for twa in (board_rad, -board_rad):
         along.append(made_good(polar, twa, course_twa_rad, scale))
-        cross.append(made_good(polar, twa, course_twa_rad + math.pi / 2, scale))
+        cross.append(made_good(polar, twa, course_twa_rad + math.pi / 2, scale) + cross_mps)
     if cross[0] * cross[1] >= 0.0:  # both boards on one side: the better board alone
         return max(along)
     w = cross[1] / (cross[1] - cross[0])
     return w * along[0] + (1.0 - w) * along[1]
+
+
+def close_hauled_course(polar: Polar, board_rad: float) -> float:
+    """Angle off the wind (rad, >= ``board_rad``) of the course over ground sailed at the
+    heading ``board_rad`` off the wind (the zigzag's board and the LOS no-go clip,
+    psi_zone / 2 + theta, spec 5.3 and [A16]): that heading plus its leeway in the polar's
+    steady state, ``board + atan2(v cos(phi), u)`` (paper Eq. 2: the earth-frame velocity
+    points ``atan2(v cos(phi), u)`` to leeward of the heading).
+
+    A straight leg closer to the wind than this cannot be regained from leeward by the clipped
+    LOS heading, and is made good by tacking. The angle does not depend on the wind speed in
+    the polar's linear scaling (u and v scale alike).
+    """
+    u = float(polar.speed_at(board_rad))
+    v = float(polar.sway_at(board_rad))
+    leeway = math.atan2(v * math.cos(float(polar.roll_at(board_rad))), u) if u > 0.0 else 0.0
+    return board_rad + max(leeway, 0.0)
 
 
 def reachable_speed(
@@ -120,18 +192,20 @@ def reachable_speed(
     course_rad: float,
     wind_speed_mps: float,
     wind_from_rad: float,
-    no_go_half_rad: float,
+    upwind_half_rad: float,
     board_rad: float,
     tack_efficiency: float,
     cap_mps: float,
 ) -> tuple[float, bool]:
     """``(speed, upwind)``: the best speed (m/s) the boat can make good along ``course_rad``
-    in a steady mean wind, and whether the course is inside the no-go zone (module
-    docstring). ``board_rad`` is the zigzag's close-hauled angle off the wind
-    (``psi_zone / 2 + theta``), ``cap_mps`` the absolute speed bound (Table 1)."""
+    in a steady mean wind, and whether the course is sailed by tacking, i.e. lies within
+    ``upwind_half_rad`` of the wind (psi_zone / 2, or the close-hauled course over ground of
+    :func:`close_hauled_course`; module docstring).
+    ``board_rad`` is the zigzag's close-hauled angle off the wind (``psi_zone / 2 + theta``),
+    ``cap_mps`` the absolute speed bound (Table 1)."""
     scale = max(wind_speed_mps, 0.0) / polar.wind_speed_mps
     twa = wrap_angle(course_rad - wind_from_rad)
-    if abs(twa) < no_go_half_rad:
+    if abs(twa) < upwind_half_rad:
         speed = tack_efficiency * tacking_made_good(polar, twa, board_rad, scale)
         return min(max(speed, 0.0), cap_mps), True
     return min(polar.speed_at(twa) * scale, cap_mps), False

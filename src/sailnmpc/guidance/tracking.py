@@ -5,21 +5,40 @@ Section 4, Fig. 8; spec sections 5 and 8).
 sample it computes the reference point (x_d, y_d), the path-frame errors (x_e, y_e), decides
 between LOS (mode 1) and the latched zigzag (mode 2, spec [A18]) and returns the surge and
 heading references u_d = U_d cos(beta), psi_d.
+
+In a current (issue 17) the legs are lines on the chart: the errors and their rates are over
+ground, the laws' course and speed are over ground, and the heading and surge references are
+those through the water that make them good (:mod:`sailnmpc.guidance.set_drift`): the
+current's set is compensated like the leeway. ``guidance.ignore_current`` makes the guidance
+blind to the current (still-water steering), for comparison.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from sailnmpc.core.angles import wrap_angle
-from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.core.types import CurrentSample, Reference, WindSample
 from sailnmpc.guidance.corner import CornerGoal
 from sailnmpc.guidance.feasible import ReducedTarget
-from sailnmpc.guidance.los import GuidanceParams, drift_angle, los_guidance, los_heading, side
+from sailnmpc.guidance.los import (
+    GuidanceParams,
+    clip_no_go,
+    drift_angle,
+    los_guidance,
+    los_heading,
+    side,
+)
+from sailnmpc.guidance.set_drift import (
+    along_across,
+    crab_angle,
+    reach_over_ground,
+    water_track,
+)
 from sailnmpc.guidance.trajectory import StraightLegTrajectory, path_errors
 from sailnmpc.guidance.zigzag import (
     ZigzagStateMachine,
@@ -80,14 +99,32 @@ class TrajectoryGuidance:
     reduced_targets : the leg speeds that were beyond the boat's reach and were replaced in
         ``trajectory`` (:class:`~sailnmpc.guidance.feasible.ReducedTarget`), reported once as
         :attr:`notices`.
+    min_speeds : leg index -> the slowest speed over ground (m/s) the boat can sail along that
+        leg in the current (:func:`~sailnmpc.guidance.set_drift.slowest_over_ground`); in a
+        current the LOS speed law never asks for less (a boat ahead of its target that cannot
+        slow down waits for the target to catch up instead of being driven into a broad reach).
+    close_hauled_course_rad : the close-hauled course over ground's angle off the wind (rad,
+        :func:`~sailnmpc.guidance.feasible.close_hauled_course` of the polar): legs closer to
+        the wind than this but outside the no-go zone get the leeward tack below. Default: the
+        no-go half-angle (no such legs).
 
     Notes
     -----
     Mode logic (spec [A18]): on the first call and at every leg change, zigzag is entered iff
     ``|wrap(psi_A - psi_tw)| < half``; within a leg it is entered under the same condition
     and left only when ``|wrap(psi_A - psi_tw)| >= half + zigzag_exit_margin_rad`` (wind
-    shifts). The returned heading is wrapped to (-pi, pi]; controllers apply the shortest-turn
-    unwrapping of [A11]. ``psi_A_dot`` is 0 on straight legs (corner impulses ignored).
+    shifts). With ``leeward_tack = "tack"`` the zigzag is also entered on a leg outside the
+    no-go zone but within ``close_hauled_course_rad`` of the wind (the close-hauled course over
+    ground, the heading at the boundary plus its leeway, is no closer to the wind than the leg,
+    so a clipped LOS cannot climb back to it) when the boat is the corridor d or more to
+    leeward of it, LOS is clipped at the no-go boundary and the boat is not closing on the
+    path (farther off the wind the clipped heading closes on the path, and the other board
+    would sail away from the leg): the entry tack
+    is the leeward board, which is beyond its corridor side, so the zigzag tacks onto the
+    windward board at once, and it is left for LOS when the predicted cross-track error is
+    back at the path. The returned heading is wrapped to (-pi, pi]; controllers apply the
+    shortest-turn unwrapping of [A11]. ``psi_A_dot`` is 0 on straight legs (corner impulses
+    ignored).
     """
 
     MODE_LOS = 1
@@ -99,10 +136,17 @@ class TrajectoryGuidance:
         params: GuidanceParams | None = None,
         speed_limit: Callable[[float, WindSample], float] | None = None,
         reduced_targets: Sequence[ReducedTarget] = (),
+        min_speeds: Mapping[int, float] | None = None,
+        close_hauled_course_rad: float | None = None,
     ) -> None:
         self.trajectory = trajectory
+        self.min_speeds: dict[int, float] = dict(min_speeds or {})
         self.reduced_targets: tuple[ReducedTarget, ...] = tuple(reduced_targets)
         self.params = params if params is not None else GuidanceParams()
+        half = self.params.no_go_half_rad
+        self.close_hauled_course_rad = (
+            half if close_hauled_course_rad is None else max(float(close_hauled_course_rad), half)
+        )
         self.speed_limit = speed_limit if speed_limit is not None else ConstantSpeedLimit(2.0)
         self.zigzag = ZigzagStateMachine(self.params)
         self.reset()
@@ -114,6 +158,7 @@ class TrajectoryGuidance:
         self._wind_c = math.nan
         self._wind_s = math.nan
         self._t_prev = math.nan
+        self._beating_back = False  # zigzag entered to leeward of a leg outside the no-go zone
         self.last: GuidanceDiagnostics | None = None
 
     @property
@@ -171,10 +216,16 @@ class TrajectoryGuidance:
         t_left = self.trajectory.time_to_corner(t) - self.params.corner_lead_s
         return t_left if t_left > 0.0 else math.inf
 
-    def __call__(self, t: float, state: np.ndarray, wind: WindSample) -> Reference:
+    def __call__(
+        self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> Reference:
         """Reference for the sample starting at ``t`` (s) from the 10-entry state
-        [u, v, p, r, phi, psi, x, y, delta_s, delta_r] and the current wind."""
+        [u, v, p, r, phi, psi, x, y, delta_s, delta_r] (``u, v`` through the water, ``x, y``
+        over ground), the wind and the water current (None: none; module docstring)."""
         p = self.params
+        cur = current
+        if cur is None or p.ignore_current or (cur.north_mps == 0.0 and cur.east_mps == 0.0):
+            cur = None
         vals = state.tolist() if hasattr(state, "tolist") else list(state)
         u, v, p_rate, r_rate, phi, psi, x, y = vals[:8]
         true = self.trajectory.sample(t)
@@ -191,18 +242,38 @@ class TrajectoryGuidance:
         beta = drift_angle(u, v, phi, p)
         psi_tw = self._wind_direction(t, wind.from_rad)
 
+        flow = None if cur is None else (cur.north_mps, cur.east_mps)
+        _, _, x_dot, y_dot = kinematics(FloatMath, (u, v, p_rate, r_rate), phi, psi, flow)
+        y_e_rate = -s * x_dot + c * y_dot  # over ground
         zz = self.zigzag
         new_leg = path.leg != self._leg
         self._leg = path.leg
-        if zz.active:
+        upwind = zigzag_active_for(psi_a, psi_tw, p)
+        leeward = side(wrap_angle(psi_a - psi_tw))  # the side of the path the wind pushes to
+        if zz.active and self._beating_back and not upwind:
+            if new_leg or leeward * (y_e + p.tack_lead_s * y_e_rate) <= 0.0:
+                zz.exit()
+                self._beating_back = False
+        elif zz.active:
+            self._beating_back = False
             margin = 0.0 if new_leg else p.zigzag_exit_margin_rad
             if not zigzag_active_for(psi_a, psi_tw, p, margin):
                 zz.exit()
-        elif zigzag_active_for(psi_a, psi_tw, p):
+        elif upwind:
             zz.enter(t, psi, psi_tw, los_heading(psi_a, beta, y_e, p.lookahead_m))
 
-        _, _, x_dot, y_dot = kinematics(FloatMath, (u, v, p_rate, r_rate), phi, psi)
-        y_e_rate = -s * x_dot + c * y_dot
+        y_los = y_e + p.los_lead_s * y_e_rate
+        cmd = None
+        if not zz.active:
+            u_max = self.speed_limit(psi_a, wind)
+            if cur is not None:  # the reach over ground along the leg
+                u_max = reach_over_ground(u_max, cur, psi_a)
+            cmd = los_guidance(x_e, y_los, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
+            band = abs(wrap_angle(psi_a - psi_tw)) < self.close_hauled_course_rad
+            stuck = band and leeward * y_los >= p.corridor_m and leeward * y_e_rate >= 0.0
+            if p.leeward_tack == "tack" and cmd.clipped and stuck:
+                zz.enter(t, psi, psi_tw, cmd.heading_rad)
+                self._beating_back = True
         if zz.active:
             t_left = self._time_to_corner(t)
             goal = None
@@ -211,15 +282,24 @@ class TrajectoryGuidance:
             sigma = zz.update(t, psi, psi_tw, y_e, y_e_rate, t_left, goal)
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)
-            speed = zigzag_speed(u_a, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
+            u_a_water = u_a if cur is None else u_a - along_across(cur, psi_a)[0]
+            speed = zigzag_speed(u_a_water, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
             mode, saturated, clipped, tacking = self.MODE_ZIGZAG, False, False, not zz.tack_complete
         else:
+            assert cmd is not None
             sigma = 0
-            u_max = self.speed_limit(psi_a, wind)
-            y_los = y_e + p.los_lead_s * y_e_rate
-            cmd = los_guidance(x_e, y_los, psi_a, psi_a_dot, u_a, beta, psi_tw, u_max, p)
             speed, psi_d = cmd.speed_mps, cmd.heading_rad
-            mode, saturated, clipped, tacking = self.MODE_LOS, cmd.saturated, cmd.clipped, False
+            clipped = cmd.clipped
+            if cur is not None:
+                speed = max(speed, self.min_speeds.get(path.leg, 0.0))
+            if cur is not None:  # through the water: make good course psi_d + beta
+                course = psi_d + beta
+                _, speed = water_track(course, speed, cur, p.u_min_mps)
+                v_water = max(math.hypot(u, v * math.cos(phi)), p.u_min_mps)
+                crab = crab_angle(course, v_water, cur)
+                psi_d, clip2 = clip_no_go(psi_d + crab, psi_a, psi_tw, p)
+                psi_d, clipped = wrap_angle(psi_d), clipped or clip2
+            mode, saturated, tacking = self.MODE_LOS, cmd.saturated, False
 
         rel = wrap_angle(psi - psi_tw)
         through = rel * (rel + wrap_angle(psi_d - psi)) < 0.0

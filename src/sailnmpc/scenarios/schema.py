@@ -38,7 +38,9 @@ from sailnmpc.scenarios.bounds import (
     check_consistency,
 )
 from sailnmpc.scenarios.geo_schema import GeographySection, MissionSection, check_geography
+from sailnmpc.scenarios.mission_schema import StationSection, WaypointsSection
 from sailnmpc.scenarios.presets import apply_preset
+from sailnmpc.scenarios.sea_schema import CurrentSection, WavesSection
 from sailnmpc.scenarios.sections import (
     CheckedSection,
     GeneratedSection,
@@ -233,7 +235,10 @@ class TrajectorySection(StrictModel):
     start_y_m: FiniteFloat = 0.0
 
 
-ReferenceSection = Annotated[SetpointsSection | TrajectorySection, Field(discriminator="kind")]
+ReferenceSection = Annotated[
+    SetpointsSection | TrajectorySection | WaypointsSection | StationSection,
+    Field(discriminator="kind"),
+]
 
 
 @settings_section(
@@ -270,6 +275,8 @@ class Scenario(StrictModel):
     initial: InitialSection = Field(default_factory=InitialSection)
     limits: LimitsSection = Field(default_factory=LimitsSection)
     wind: WindSection = Field(default_factory=lambda: ConstantWindSection(kind="constant"))
+    current: CurrentSection | None = None  # [current], sea_schema.py (None: still water)
+    waves: WavesSection | None = None  # [waves], sea_schema.py (None: flat water)
     controller: ControllerSection = Field(default_factory=lambda: OpenLoopSection(kind="open-loop"))
     reference: ReferenceSection | None = None
     guidance: GuidanceSection = Field(default_factory=GuidanceSection)
@@ -290,12 +297,15 @@ def _field_path(loc: tuple[Any, ...]) -> str:
             "constant",
             "paper-variable",
             "csv",
+            "tidal",
             "open-loop",
             "pid",
             "nmpc",
             "mpc",
             "setpoints",
             "trajectory",
+            "waypoints",
+            "station",
         ) or str(item).startswith("function-"):
             continue
         else:

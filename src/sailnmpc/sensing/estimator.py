@@ -6,15 +6,17 @@ exact) and the applied rates are known, so they are inputs, not states.
 
 Prediction (once per control sample): the model's RK4 map over the sample
 (:func:`sailnmpc.model.plant.build_sample_map`, ``internal_step_s`` steps) in the *estimated*
-wind, and its Jacobian ``A = d x_{k+1} / d x_k`` from CasADi's algorithmic differentiation,
-one compiled C Function for both (:mod:`sailnmpc.codegen`); ``P <- A P A^T + Q dt`` with a
-diagonal ``Q`` (white accelerations: the gusts and direction noise the estimated wind does
-not carry). Correction: every reading is a direct, independent measurement of one state
-entry (``H`` rows of the identity), applied in one batch update (the same as a sequence of
-scalar updates, the noises being independent); the compass innovation is wrapped to
-(-pi, pi]. A GPS fix describes the boat ``L`` samples earlier (the latency): its innovation
-is taken against the position estimate of that sample, kept in a short delay line that
-every later position correction also shifts, and the gain is the current one (the error's
+wind and the current taken as known (the scenario's ``[current]``, zero without one; the
+current is not estimated), without wave loads (the filter does not know the sea: the waves are
+part of what ``Q`` covers), and its Jacobian ``A = d x_{k+1} / d x_k`` from CasADi's
+algorithmic differentiation, one compiled C Function for both (:mod:`sailnmpc.codegen`);
+``P <- A P A^T + Q dt`` with a diagonal ``Q`` (white accelerations: the gusts and direction noise
+the estimated wind does not carry). Correction: every reading is a direct, independent
+measurement of one state entry (``H`` rows of the identity), applied in one batch update (the
+same as a sequence of scalar updates, the noises being independent); the compass innovation is
+wrapped to (-pi, pi]. A GPS fix describes the boat ``L`` samples earlier (the latency): its
+innovation is taken against the position estimate of that sample, kept in a short delay line
+that every later position correction also shifts, and the gain is the current one (the error's
 propagation over the ``L`` samples is taken as the identity; exact for ``L = 0``).
 
 Output: the filter's state, except that its position corrections reach the output through a
@@ -38,7 +40,7 @@ import numpy as np
 from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import N_INPUT, N_SIM_STATE, S
-from sailnmpc.core.types import WindSample
+from sailnmpc.core.types import CurrentSample, WindSample
 from sailnmpc.model.params import BoatParams
 from sailnmpc.model.plant import build_sample_map
 from sailnmpc.sensing.sensors import Measurements
@@ -53,18 +55,19 @@ _MIN_VARIANCE = 1e-12
 
 
 def ekf_prediction(boat: BoatParams, dt: float, internal_step_s: float) -> ca.Function:
-    """CasADi Function ``(x, w, wind_speed, wind_from) -> (x_next, A)``: the model's RK4
-    map over one sample of ``dt`` s and its Jacobian with respect to the eight estimated
-    entries (``A``: 8 x 8)."""
+    """CasADi Function ``(x, w, wind_speed, wind_from, current) -> (x_next, A)``: the
+    model's RK4 map over one sample of ``dt`` s in the current ``(c_n, c_e)`` (m/s), no wave
+    loads, and its Jacobian with respect to the eight estimated entries (``A``: 8 x 8)."""
     substeps = max(1, round(dt / internal_step_s))
     step = build_sample_map(boat, dt, substeps)
     x = ca.SX.sym("x", N_SIM_STATE)
     w = ca.SX.sym("w", N_INPUT)
     vw = ca.SX.sym("wind_speed")
     dw = ca.SX.sym("wind_from")
-    nxt = step(x, w, vw, dw)
+    cur = ca.SX.sym("current", 2)
+    nxt = step(x, w, vw, dw, cur, ca.DM.zeros(3))
     jac = ca.densify(ca.jacobian(nxt[:N_EST], x[:N_EST]))  # the buffer is dense
-    return ca.Function("ekf_predict", [x, w, vw, dw], [nxt, jac])
+    return ca.Function("ekf_predict", [x, w, vw, dw, cur], [nxt, jac])
 
 
 class StateEstimator:
@@ -169,14 +172,18 @@ class StateEstimator:
         out[_X : _Y + 1] -= self._lag
         return out
 
-    def predict(self, rates: np.ndarray, wind: WindSample) -> None:
+    def predict(
+        self, rates: np.ndarray, wind: WindSample, current: CurrentSample | None = None
+    ) -> None:
         """Propagate the estimate over one sample with the applied ``rates`` (rad/s) in the
-        estimated ``wind``."""
+        estimated ``wind`` and the known ``current`` (None: still water)."""
         fn = self._predict
         fn.inputs[0][:] = self.x
         fn.inputs[1][:] = rates
         fn.inputs[2][0] = wind.speed_mps
         fn.inputs[3][0] = wind.from_rad
+        flow = fn.inputs[4]
+        flow[0], flow[1] = (0.0, 0.0) if current is None else (current.north_mps, current.east_mps)
         fn()
         self.x = fn.outputs[0].copy()
         a = fn.outputs[1].reshape(N_EST, N_EST, order="F")

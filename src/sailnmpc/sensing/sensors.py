@@ -22,7 +22,7 @@ import numpy as np
 
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import S
-from sailnmpc.core.types import WindSample
+from sailnmpc.core.types import CurrentSample, WindSample
 from sailnmpc.model.dynamics import FloatMath, apparent_wind
 from sailnmpc.model.params import BoatParams
 from sailnmpc.sensing.settings import SensorSettings
@@ -52,14 +52,18 @@ class Measurements:
 
 
 def true_apparent_wind(
-    state: np.ndarray, wind: WindSample, boat: BoatParams
+    state: np.ndarray,
+    wind: WindSample,
+    boat: BoatParams,
+    current: CurrentSample | None = None,
 ) -> tuple[float, float]:
     """The apparent-wind angle (rad, body frame) and speed (m/s) at the sail point of a boat
-    in ``state`` (10-entry) in the true ``wind`` (spec 2.2)."""
+    in ``state`` (10-entry; ``u, v`` through the water) in the true ``wind`` and the water
+    ``current`` (None: still water), spec 2.2 and model.md section 12."""
     nu = (float(state[S.U]), float(state[S.V]), float(state[S.P]), float(state[S.R]))
-    a_x, a_y = apparent_wind(
-        FloatMath, nu, float(state[S.PHI]), float(state[S.PSI]), wind.speed_mps, wind.from_rad, boat
-    )
+    flow = None if current is None else (current.north_mps, current.east_mps)
+    phi, psi = float(state[S.PHI]), float(state[S.PSI])
+    a_x, a_y = apparent_wind(FloatMath, nu, phi, psi, wind.speed_mps, wind.from_rad, boat, flow)
     return math.atan2(a_y, a_x), math.hypot(a_x, a_y)
 
 
@@ -119,8 +123,15 @@ class Sensors:
             for n in self._per_sample
         ]
 
-    def measure(self, k: int, state: np.ndarray, wind: WindSample) -> Measurements:
-        """The readings at sample ``k`` of the true ``state`` (10-entry) in the true ``wind``."""
+    def measure(
+        self,
+        k: int,
+        state: np.ndarray,
+        wind: WindSample,
+        current: CurrentSample | None = None,
+    ) -> Measurements:
+        """The readings at sample ``k`` of the true ``state`` (10-entry) in the true ``wind``
+        and ``current`` (None: still water; the GPS reads the position over ground)."""
         noise = self._rng.standard_normal(len(_CHANNELS)) * self._std
         self._positions.append((float(state[S.X]), float(state[S.Y])))
         gps, compass, gyro, roll, vane, anemo = self.due(k)
@@ -129,7 +140,7 @@ class Sensors:
         if gps and len(self._positions) == self.gps_delay + 1:
             x_then, y_then = self._positions[0]
             gps_x, gps_y = x_then + noise[0], y_then + noise[1]
-        awa, aws = true_apparent_wind(state, wind, self.boat)
+        awa, aws = true_apparent_wind(state, wind, self.boat, current)
         self.true_apparent = (awa, aws)  # for the log only: the robot reads the vane
         return Measurements(
             gps_x_m=gps_x,

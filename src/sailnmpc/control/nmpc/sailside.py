@@ -55,7 +55,7 @@ import numpy as np
 from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import S
-from sailnmpc.core.types import Reference
+from sailnmpc.core.types import CurrentSample, Reference
 from sailnmpc.model.dynamics import apparent_wind
 from sailnmpc.model.params import BoatParams
 
@@ -68,22 +68,44 @@ class _FloatMath:
     sqrt = staticmethod(math.sqrt)
 
 
+def _current(current: CurrentSample | None) -> tuple[float, float] | None:
+    return None if current is None else (current.north_mps, current.east_mps)
+
+
 def apparent_wind_angle(
-    state: np.ndarray, wind_speed: float, wind_from: float, bp: BoatParams
+    state: np.ndarray,
+    wind_speed: float,
+    wind_from: float,
+    bp: BoatParams,
+    current: CurrentSample | None = None,
 ) -> float:
-    """Apparent-wind angle ``beta`` (rad, 0 head-on, negative from port) of a 10-entry state."""
+    """Apparent-wind angle ``beta`` (rad, 0 head-on, negative from port) of a 10-entry state
+    (in the current, None: none)."""
     u, v, p, r, phi, psi = (float(state[i]) for i in (S.U, S.V, S.P, S.R, S.PHI, S.PSI))
-    a_x, a_y = apparent_wind(_FloatMath, (u, v, p, r), phi, psi, wind_speed, wind_from, bp)
+    cur = _current(current)
+    a_x, a_y = apparent_wind(_FloatMath, (u, v, p, r), phi, psi, wind_speed, wind_from, bp, cur)
     return math.atan2(a_y, a_x)
 
 
 def steady_apparent_wind_angle(
-    heading_rad: float, u_mps: float, wind_speed: float, wind_from: float, bp: BoatParams
+    heading_rad: float,
+    u_mps: float,
+    wind_speed: float,
+    wind_from: float,
+    bp: BoatParams,
+    current: CurrentSample | None = None,
 ) -> float:
     """Apparent-wind angle ``beta`` (rad) of steady, upright sailing at ``heading_rad`` and
     surge speed ``u_mps`` (no sway, roll or turn; :func:`apparent_wind` with those values)."""
     a_x, a_y = apparent_wind(
-        _FloatMath, (u_mps, 0.0, 0.0, 0.0), 0.0, heading_rad, wind_speed, wind_from, bp
+        _FloatMath,
+        (u_mps, 0.0, 0.0, 0.0),
+        0.0,
+        heading_rad,
+        wind_speed,
+        wind_from,
+        bp,
+        _current(current),
     )
     return math.atan2(a_y, a_x)
 
@@ -162,9 +184,10 @@ class SailSide:
 
     def _branch_goal(
         self, state: np.ndarray, ref: Reference, beta_ref: float, lee: int, same_side: bool
-    ) -> float:
-        """Where to move a wing that sits on the centreline branch (or at the leeward stop
-        with too much drive) while the boat misses its set-point; NaN if it does not.
+    ) -> tuple[bool, float]:
+        """``(missed, goal)``: whether the boat misses its set-point (on the commanded side,
+        not in the middle of a turn), and where to move a wing that sits on the centreline
+        branch (or at the leeward stop with too much drive) meanwhile; NaN if it does not.
 
         At a speed below the polar's the steady trims form two branches (spec section 3):
         near the apparent-wind line ``f = beta mod pi`` (small normal force, little heel and
@@ -179,16 +202,16 @@ class SailSide:
         du = float(state[S.U]) - ref.u_mps
         poor = herr > s.trim_heading_rad or abs(du) > s.trim_speed_mps
         if not (same_side and poor and herr <= s.trim_max_heading_rad):
-            return math.nan
+            return False, math.nan
         x = lee * float(state[S.DS])  # > 0: leeward of the centreline
         half = 0.5 * abs(beta_ref)  # thrust maximum, leeward
         if abs(beta_ref) <= 0.5 * math.pi:  # forward of the beam: f = beta, leeward
             feather = abs(beta_ref)
-            return lee * 0.5 * (feather + half) if x < 0.75 * half else math.nan
+            return True, (lee * 0.5 * (feather + half) if x < 0.75 * half else math.nan)
         feather = math.pi - abs(beta_ref)  # aft of the beam: f on the windward side
         if x > -feather:  # centreline branch, or the leeward stop with too much drive
-            return -lee * 0.5 * (feather + self.sail_max_rad)
-        return math.nan
+            return True, -lee * 0.5 * (feather + self.sail_max_rad)
+        return True, math.nan
 
     @staticmethod
     def _held_leeward(beta: float, lee: int) -> float:
@@ -215,22 +238,24 @@ class SailSide:
         wind_from: float,
         planned_sail_rad: float,
         planned_u_mps: float,
+        current: CurrentSample | None = None,
     ) -> SailPlan:
         """The :class:`SailPlan` of this sample (:data:`IDLE` when there is no trap).
 
         ``planned_sail_rad`` and ``planned_u_mps`` are the terminal sail angle and surge
-        speed of the NMPC's last plan (the current ones when there is none).
+        speed of the NMPC's last plan (the current ones when there is none); ``current``
+        the water current (None: none).
         """
         s = self.settings
         if not s.enabled:
             return IDLE
         beta_ref = steady_apparent_wind_angle(
-            ref.psi_rad, ref.u_mps, wind_speed, wind_from, self.boat
+            ref.psi_rad, ref.u_mps, wind_speed, wind_from, self.boat, current
         )
         lee = 1 if beta_ref > 0.0 else -1  # leeward side of the wing on the commanded course
         ds = float(state[S.DS])
         psi = float(state[S.PSI])
-        beta = apparent_wind_angle(state, wind_speed, wind_from, self.boat)
+        beta = apparent_wind_angle(state, wind_speed, wind_from, self.boat, current)
         same_side = (beta > 0.0) == (beta_ref > 0.0)  # not in the middle of a tack or gybe
         if self.phase == Phase.IDLE:
             c = math.cos(beta_ref)
@@ -252,9 +277,21 @@ class SailSide:
                 self._enter(Phase.RETURN)
                 return SailPlan(s.return_weight, self._held_leeward(beta, lee))
             self._trap_s = self._trap_s + self.dt if trapped else 0.0
-            goal = self._branch_goal(state, ref, beta_ref, lee, same_side)
-            self._poor_s = self._poor_s + self.dt if not math.isnan(goal) else 0.0
-            if self._poor_s >= s.trim_confirm_s - 1e-9 and self._trap_s <= 0.0:
+            missed, goal = self._branch_goal(state, ref, beta_ref, lee, same_side)
+            # time on the centreline branch while the set-point is missed, counted down (not
+            # reset) while the wing wanders off the branch: a wing that plays about the
+            # branch's edge (the NMPC trims every sample) is caught as well
+            if not missed:
+                self._poor_s = 0.0
+            elif math.isnan(goal):
+                self._poor_s = max(self._poor_s - self.dt, 0.0)
+            else:
+                self._poor_s += self.dt
+            if (
+                not math.isnan(goal)
+                and self._poor_s >= s.trim_confirm_s - 1e-9
+                and self._trap_s <= 0.0
+            ):
                 self.side = lee
                 self.crossings += 1
                 self._goal = goal
