@@ -93,6 +93,23 @@ def test_reset_options_fix_the_wind_seed_and_the_start_heading() -> None:
         env.reset(options={"wind": 3})
 
 
+def test_with_sensors_the_env_can_observe_the_estimate() -> None:
+    sensed = {"sensors.preset": "typical", "scenario.duration_s": 5.0}
+    env = gymnasium.make(LINE, overrides=sensed, observe_estimate=True).unwrapped
+    truth = gymnasium.make(LINE, overrides=sensed).unwrapped
+    obs, _ = env.reset(seed=3)
+    truth.reset(seed=3)
+    for _ in range(20):  # the same seeded run: the estimate's observation, the true one's
+        obs = env.step(np.zeros(2))[0]
+        true_obs = truth.step(np.zeros(2))[0]
+        ep = env.episode
+        np.testing.assert_array_equal(obs[: S.DR + 1], ep.estimate)
+        assert obs[Obs.WIND_FROM] == ep.wind_estimate.from_rad
+        np.testing.assert_array_equal(true_obs[: S.DR + 1], truth.episode.state)
+    assert not np.array_equal(obs[: S.DR + 1], true_obs[: S.DR + 1])
+    np.testing.assert_array_equal(env.episode.state, truth.episode.state)
+
+
 def test_reward_is_minus_the_nmpc_stage_cost() -> None:
     env = gymnasium.make(LINE).unwrapped
     obs, _ = env.reset(seed=0)

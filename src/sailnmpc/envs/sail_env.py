@@ -42,6 +42,11 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         False: every episode is the scenario's run. True: each :meth:`reset` draws, from the
         environment's generator (``reset(seed=...)``), the wind's noise seed (paper-variable
         wind) and the initial heading (uniform on the circle).
+    observe_estimate : bool
+        With a ``[sensors]`` table: True observes the estimator's state and filtered wind
+        (``Episode.estimate``, ``Episode.wind_estimate``) instead of the true ones, as the NMPC
+        does (the reference's errors are the estimate's either way; the reward stays on the
+        true state). Without sensors the two are the same.
     record : bool
         Keep the episode's log (:meth:`episode_result`, :meth:`episode_metrics`).
     render_mode : str or None
@@ -67,6 +72,7 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         *,
         normalize_actions: bool = False,
         randomize: bool = False,
+        observe_estimate: bool = False,
         record: bool = False,
         render_mode: str | None = None,
         base_dir: Path | None = None,
@@ -84,6 +90,7 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         )
         self.normalize_actions = bool(normalize_actions)
         self.randomize = bool(randomize)
+        self.observe_estimate = bool(observe_estimate)
         self.record = bool(record)
         self.render_mode = render_mode
         self.weights = CostWeights.of_scenario(self.scenario)
@@ -185,7 +192,10 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def observe_into(self, out: np.ndarray) -> None:
         """Write the current observation into ``out`` (length ``N_OBS``)."""
         ep = self.episode
-        self._observer.fill(out, ep.state, ep.ref, ep.wind, ep.t)
+        if self.observe_estimate:
+            self._observer.fill(out, ep.estimate, ep.ref, ep.wind_estimate, ep.t)
+        else:
+            self._observer.fill(out, ep.state, ep.ref, ep.wind, ep.t)
         if ep.outcome is Outcome.DIVERGED:  # a non-finite state ends the episode: keep obs finite
             np.nan_to_num(out, copy=False, nan=0.0, posinf=1e12, neginf=-1e12)
 

@@ -40,6 +40,7 @@ class SailVectorEnv(VectorEnv):
         *,
         normalize_actions: bool = False,
         randomize: bool = False,
+        observe_estimate: bool = False,
         base_dir: Path | None = None,
     ) -> None:
         if num_envs < 1:
@@ -51,6 +52,7 @@ class SailVectorEnv(VectorEnv):
                 overrides,
                 normalize_actions=normalize_actions,
                 randomize=randomize,
+                observe_estimate=observe_estimate,
                 base_dir=base_dir,
             )
             for _ in range(num_envs)
