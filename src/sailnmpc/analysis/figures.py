@@ -2,10 +2,10 @@
 redrawn from ``timeseries.csv`` by ``sailnmpc report DIR --window T0:T1 --format svg``.
 
 A run folder gets ``states``, ``track`` (with the close-up windows marked), ``errors``
-(trajectory runs) and ``closeup-tack`` / ``closeup-corner`` (see
-:mod:`sailnmpc.analysis.closeup`); a window draws ``states``, ``track`` and ``errors`` over
-that window only (at full resolution up to :data:`~sailnmpc.analysis.plots.MAX_FULL_POINTS`
-samples).
+(trajectory runs), ``closeup-tack`` / ``closeup-corner`` (see
+:mod:`sailnmpc.analysis.closeup`) and, with sensors, ``sensing``; a window draws ``states``,
+``track``, ``errors`` (and ``sensing``) over that window only (at full resolution up to
+:data:`~sailnmpc.analysis.plots.MAX_FULL_POINTS` samples).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from sailnmpc.analysis import closeup, plots
+from sailnmpc.analysis import closeup, plots, sensing_plots
 from sailnmpc.analysis.formats import FigureFormat
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.log import Result
@@ -61,6 +61,9 @@ def write_run_figures(
     for name, win in closeups.items():
         path = out / f"closeup-{name}.{ext}"
         written.append(closeup.closeup_figure(result, path, win, spec, name))
+    if "x_est_m" in result.columns:  # a run with sensors (docs/sensing.md)
+        path = out / f"sensing.{ext}"
+        written.append(sensing_plots.sensing_figure(result, path, spec.title, window))
     return written
 
 

@@ -49,6 +49,7 @@ from sailnmpc.scenarios.sections import (
     setting_key,
     settings_section,
 )
+from sailnmpc.scenarios.sensing_schema import SensorsSection
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -283,6 +284,7 @@ class Scenario(StrictModel):
     compare: CompareSection | None = None
     geography: GeographySection | None = None  # the run on the earth (geo_schema.py)
     mission: MissionSection | None = None  # the WRSC task it is scored as
+    sensors: SensorsSection | None = None  # sensors + estimator (sensing_schema.py)
     paper: dict[str, Any] = Field(default_factory=dict)
 
 
