@@ -57,11 +57,20 @@ class StationSettings:
     Attributes
     ----------
     pattern : :class:`LoiterPattern`.
-    approach_sector_rad : the boat heads into the circle once the centre lies within this angle
-        of the wind's eye (rad); before, it sails round outside it (``approach_margin_m``
-        beyond the circle, m), so that it enters from leeward and can stop by luffing up.
-    hold_from_centre_m : the hold point lies this far from the centre towards where the boat
-        entered the circle (m; 0: the centre).
+    approach_sector_rad : after a drift, the boat sails back to the hold point directly when it
+        lies within this angle of the wind's eye, else via a point downwind of it (rad).
+    approach_margin_m : the boat stays this far outside the circle (m) until its final run:
+        it sails round the circle to the run's start, ``approach_margin_m`` outside it on the
+        close-hauled line (``run_off_rad`` freer than the best windward board) that ends at
+        the hold point, and enters the circle only on that line, slowing down.
+    run_off_rad : the final run is this much further off the wind than the best windward
+        board (rad), so that it is sailable in the wind's shifts and the boat heaves to on it
+        without a turn.
+    run_capture_m : the final run starts within this distance of its start point (m).
+    hold_from_centre_m : the hold point lies this far from the centre, on the final run's line
+        before the centre (m; at most the radius less ``stop_radius_m``): the window (which
+        starts at the circle) then holds only the last ``radius - hold_from_centre_m`` of the
+        run.
     approach_gain_per_s : towards the hold point the speed asked for is this gain times the
         distance left (1/s), at most the polar's.
     stop_radius_m : heave-to: within this distance of the hold point the boat stops, sail eased
@@ -77,7 +86,9 @@ class StationSettings:
     pattern: LoiterPattern = LoiterPattern.HEAVE_TO
     approach_sector_rad: float = setting(math.radians(90.0), ge=0.0, le=math.pi)
     approach_margin_m: float = setting(12.0, ge=0.0)
-    hold_from_centre_m: float = setting(0.0, ge=0.0)
+    run_off_rad: float = setting(math.radians(10.0), ge=0.0, lt=math.pi / 2)
+    run_capture_m: float = setting(6.0, gt=0.0)
+    hold_from_centre_m: float = setting(10.0, ge=0.0)
     approach_gain_per_s: float = setting(0.15, gt=0.0)
     stop_radius_m: float = setting(2.0, gt=0.0)
     drift_radius_m: float = setting(5.0, gt=0.0)
@@ -124,6 +135,7 @@ class StationKeeping:
         self.entered_s: float | None = None
         self.left_s: float | None = None
         self._end = 1
+        self._side = 0
         self._hold: tuple[float, float] | None = None
         self._hove = False
         self._stopped = False
@@ -173,33 +185,56 @@ class StationKeeping:
                 target = aim_point(self.leave, x, y)
                 return self.steering.toward(t, state, wind, target, self.leave.radius_m)
         if self._hold is None:
-            if self.entered_s is None:  # outside the circle: for the centre, at speed
-                target = self._approach_target(x, y, self.steering.wind(t, wind).from_rad)
-                return self.steering.toward(t, state, wind, target, c.radius_m)
-            self._hold = self._hold_point(x, y)
+            start, hold = self._run_line(x, y, self.steering.wind(t, wind).from_rad)
+            if self.entered_s is None and math.hypot(start[0] - x, start[1] - y) > (
+                self.settings.run_capture_m
+            ):  # outside the circle: round it to the final run's start, at speed
+                target = self._approach_target(x, y, start)
+                return self.steering.toward(t, state, wind, target, self.settings.run_capture_m)
+            self._hold = hold
         return self._keep(t, state, wind, x, y, psi)
 
-    def _approach_target(self, x: float, y: float, wind_from_rad: float) -> tuple[float, float]:
-        """The centre if it lies within ``approach_sector_rad`` of the wind's eye from the boat
-        (the boat can stop by luffing up); else a point ``approach_margin_m`` outside the
-        circle, at most 30 deg further round it towards its leeward side (the boat sails round
-        the circle, not through it, and enters it from leeward)."""
+    def _run_line(
+        self, x: float, y: float, wind_from_rad: float
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The final run's start (``approach_margin_m`` outside the circle) and its end, the
+        hold point (``hold_from_centre_m`` before the centre), both on the line through the
+        centre at the close-hauled heading ``run_off_rad`` freer than the best board; on the
+        tack whose start is nearer the boat (kept unless the other is nearer by the margin)."""
+        c = self.station
+        st = self.settings
+        off = self.steering.angles.beat_rad + st.run_off_rad
+        r_out = c.radius_m + st.approach_margin_m
+        r_in = min(st.hold_from_centre_m, max(c.radius_m - st.stop_radius_m, 0.0))
+        lines = {}
+        for side in (1, -1):
+            h = wind_from_rad + side * off  # the run's heading
+            un, ue = math.cos(h), math.sin(h)
+            start = (c.north_m - r_out * un, c.east_m - r_out * ue)
+            hold = (c.north_m - r_in * un, c.east_m - r_in * ue)
+            lines[side] = (start, hold, math.hypot(start[0] - x, start[1] - y))
+        best = min(lines, key=lambda k: lines[k][2])
+        if self._side == 0 or lines[self._side][2] > lines[best][2] + st.approach_margin_m:
+            self._side = best
+        start, hold, _ = lines[self._side]
+        return start, hold
+
+    def _approach_target(
+        self, x: float, y: float, start: tuple[float, float]
+    ) -> tuple[float, float]:
+        """``start`` if the straight line to it stays outside the circle, else a point
+        ``approach_margin_m`` outside it, at most 30 deg further round it towards ``start``
+        (the boat sails round the circle, not through it)."""
         c = self.station
         st = self.settings
         theta = math.atan2(y - c.east_m, x - c.north_m)  # from the centre to the boat
-        if abs(wrap_angle(theta + math.pi - wind_from_rad)) <= st.approach_sector_rad:
-            return c.north_m, c.east_m
-        turn = wrap_angle(wind_from_rad + math.pi - theta)
-        aim = theta + max(-math.pi / 6, min(math.pi / 6, turn))
+        goal = math.atan2(start[1] - c.east_m, start[0] - c.north_m)
+        turn = wrap_angle(goal - theta)
+        if abs(turn) <= math.pi / 6:
+            return start
+        aim = theta + math.copysign(math.pi / 6, turn)
         r = c.radius_m + st.approach_margin_m
         return c.north_m + r * math.cos(aim), c.east_m + r * math.sin(aim)
-
-    def _hold_point(self, x: float, y: float) -> tuple[float, float]:
-        """``hold_from_centre_m`` from the centre towards the entry point (m)."""
-        c = self.station
-        d = math.hypot(x - c.north_m, y - c.east_m) or 1.0
-        k = min(self.settings.hold_from_centre_m, d) / d
-        return c.north_m + k * (x - c.north_m), c.east_m + k * (y - c.east_m)
 
     def _keep(
         self, t: float, state: np.ndarray, wind: WindSample, x: float, y: float, psi: float
