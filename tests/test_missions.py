@@ -16,6 +16,7 @@ from sailnmpc.cli import main
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.mission import Mark, Side
 from sailnmpc.guidance.laylines import Board, Leg, steer
+from sailnmpc.guidance.station import StationSettings
 from sailnmpc.guidance.waypoints import WaypointSettings, angles_for, mark_reached
 from sailnmpc.model.params import BoatParams, Limits
 from sailnmpc.scenarios.schema import parse_scenario
@@ -179,8 +180,9 @@ task = "station-keeping"
 
 
 def test_station_is_held_by_heaving_to() -> None:
-    """40 m downwind of the centre: the boat beats in, stops near the centre and stays there
-    for the minute (scored by the WRSC rules over that window)."""
+    """40 m downwind of the centre: the boat stays outside the circle until its final run,
+    stops near the hold point (``hold_from_centre_m`` from the centre) and stays there for the
+    minute (scored by the WRSC rules over that window)."""
     import tomllib
 
     scen = parse_scenario(tomllib.loads(_STATION))
@@ -188,12 +190,15 @@ def test_station_is_held_by_heaving_to() -> None:
     summary = summarize(scen, result)
     score = summary["metrics"]["score"]
     assert score["valid"]
-    assert score["pc_offset_m"] < 5.0
+    hold_n, hold_e = summary["metrics"]["mission"]["hold_point_m"]
+    assert math.hypot(hold_n, hold_e) == pytest.approx(StationSettings().hold_from_centre_m)
+    assert math.hypot(score["pc_north_m"] - hold_n, score["pc_east_m"] - hold_e) < 5.0
     hove = result["mode"] == int(Leg.HOVE)
     assert hove.any()
     tail = result.t_s >= result.t_s[np.argmax(hove)]
     assert np.abs(result["u_mps"][tail]).max() < 1.0  # stopped, not sailing round
-    assert np.hypot(result["x_m"][tail], result["y_m"][tail]).max() < 6.0
+    assert np.hypot(result["x_m"][tail] - hold_n, result["y_m"][tail] - hold_e).max() < 6.0
+    assert score["radius_m"] < 6.0
 
 
 @pytest.mark.parametrize(

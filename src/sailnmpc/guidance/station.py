@@ -75,6 +75,9 @@ class StationSettings:
         distance left (1/s), at most the polar's.
     stop_radius_m : heave-to: within this distance of the hold point the boat stops, sail eased
         and close-hauled on the tack it is on (u_d = 0).
+    creep_speed_mps : heave-to: while hove to, the speed asked for is ``approach_gain_per_s``
+        times how far the hold point lies ahead along the heading, between 0 and this (m/s):
+        the boat creeps back up to it instead of drifting out to ``drift_radius_m``.
     drift_radius_m : heave-to: beyond this distance it sails back to the hold point (m).
     loiter_half_m : reach pattern: half its length across the wind (m).
     loiter_switch_m : reach pattern: it turns for the other end within this distance of the
@@ -91,7 +94,8 @@ class StationSettings:
     hold_from_centre_m: float = setting(10.0, ge=0.0)
     approach_gain_per_s: float = setting(0.15, gt=0.0)
     stop_radius_m: float = setting(2.0, gt=0.0)
-    drift_radius_m: float = setting(5.0, gt=0.0)
+    creep_speed_mps: float = setting(0.3, ge=0.0)
+    drift_radius_m: float = setting(10.0, gt=0.0)
     loiter_half_m: float = setting(3.0, gt=0.0)
     loiter_switch_m: float = setting(1.5, gt=0.0)
     loiter_speed_mps: float = setting(0.6, gt=0.0)
@@ -142,12 +146,14 @@ class StationKeeping:
 
     def mission_summary(self) -> dict[str, object]:
         """``summary.json`` ``metrics.mission``: when the hold started and when the boat left
-        (s; ``None`` if not), and the times of the tacks and gybes (s)."""
+        (s; ``None`` if not), the hold point (north, east, m) and the times of the tacks and
+        gybes (s)."""
         c = self.station
         return {
             "station": {"north_m": c.north_m, "east_m": c.east_m, "radius_m": c.radius_m},
             "entered_s": None if self.entered_s is None else round(self.entered_s, 6),
             "left_s": None if self.left_s is None else round(self.left_s, 6),
+            "hold_point_m": None if self._hold is None else [round(v, 6) for v in self._hold],
             "manoeuvres_s": [round(t, 6) for t in self.steering.manoeuvres_s],
         }
 
@@ -257,8 +263,12 @@ class StationKeeping:
             rel = wrap_angle(psi - w.from_rad)
             side = 1 if rel >= 0.0 else -1
             heading = wrap_angle(w.from_rad + side * self.steering.angles.beat_rad)
+            ahead = (self._hold[0] - x) * math.cos(heading) + (self._hold[1] - y) * math.sin(
+                heading
+            )
+            creep = min(max(st.approach_gain_per_s * ahead, 0.0), st.creep_speed_mps)
             return Reference(
-                0.0, heading, self._hold[0], self._hold[1], mode=int(Leg.HOVE), tack=side
+                creep, heading, self._hold[0], self._hold[1], mode=int(Leg.HOVE), tack=side
             )
         speed = min(st.approach_gain_per_s * d, self.steering.cap_mps)
         target = self._hold
