@@ -67,10 +67,14 @@ class StationSettings:
         board (rad), so that it is sailable in the wind's shifts and the boat heaves to on it
         without a turn.
     run_capture_m : the final run starts within this distance of its start point (m).
+    run_lookahead_m : on the final run the boat steers for the point of its line this far
+        ahead of where it is abeam (m); the run ends when the hold point is less than
+        ``stop_radius_m`` ahead and the boat at most that much further from the centre.
     hold_from_centre_m : the hold point lies this far from the centre, on the final run's line
         before the centre (m; at most the radius less ``stop_radius_m``): the window (which
         starts at the circle) then holds only the last ``radius - hold_from_centre_m`` of the
-        run.
+        run. The run ends abeam of it (within ``stop_radius_m`` along the line), and the boat
+        heaves to and holds there, on its own track.
     approach_gain_per_s : towards the hold point the speed asked for is this gain times the
         distance left (1/s), at most the polar's.
     stop_radius_m : heave-to: within this distance of the hold point the boat stops, sail eased
@@ -91,6 +95,7 @@ class StationSettings:
     approach_margin_m: float = setting(12.0, ge=0.0)
     run_off_rad: float = setting(math.radians(10.0), ge=0.0, lt=math.pi / 2)
     run_capture_m: float = setting(6.0, gt=0.0)
+    run_lookahead_m: float = setting(15.0, gt=0.0)
     hold_from_centre_m: float = setting(10.0, ge=0.0)
     approach_gain_per_s: float = setting(0.15, gt=0.0)
     stop_radius_m: float = setting(2.0, gt=0.0)
@@ -141,6 +146,7 @@ class StationKeeping:
         self._end = 1
         self._side = 0
         self._hold: tuple[float, float] | None = None
+        self._run: tuple[float, float, float] | None = None  # far end (m), heading (rad)
         self._hove = False
         self._stopped = False
 
@@ -191,39 +197,49 @@ class StationKeeping:
                 target = aim_point(self.leave, x, y)
                 return self.steering.toward(t, state, wind, target, self.leave.radius_m)
         if self._hold is None:
-            start, hold = self._run_line(x, y, self.steering.wind(t, wind).from_rad)
+            start, hold, run = self._run_line(x, y, self.steering.wind(t, wind).from_rad)
             if self.entered_s is None and math.hypot(start[0] - x, start[1] - y) > (
                 self.settings.run_capture_m
             ):  # outside the circle: round it to the final run's start, at speed
                 target = self._approach_target(x, y, start)
                 return self.steering.toward(t, state, wind, target, self.settings.run_capture_m)
-            self._hold = hold
+            self._hold, self._run = hold, run
         return self._keep(t, state, wind, x, y, psi)
 
     def _run_line(
         self, x: float, y: float, wind_from_rad: float
-    ) -> tuple[tuple[float, float], tuple[float, float]]:
-        """The final run's start (``approach_margin_m`` outside the circle) and its end, the
-        hold point (``hold_from_centre_m`` before the centre), both on the line through the
-        centre at the close-hauled heading ``run_off_rad`` freer than the best board; on the
-        tack whose start is nearer the boat (kept unless the other is nearer by the margin)."""
+    ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float, float]]:
+        """The final run's start (``approach_margin_m`` outside the circle), its end, the
+        hold point (``hold_from_centre_m`` before the centre), and the point it steers for
+        (as far beyond the centre as the start is before it, m) with its heading (rad), all on
+        the line through the centre at the close-hauled heading ``run_off_rad`` freer than the
+        best board; on the tack whose start is nearer the boat (kept unless the other is
+        nearer by the margin)."""
         c = self.station
         st = self.settings
         off = self.steering.angles.beat_rad + st.run_off_rad
         r_out = c.radius_m + st.approach_margin_m
-        r_in = min(st.hold_from_centre_m, max(c.radius_m - st.stop_radius_m, 0.0))
+        r_in = self._hold_radius()
         lines = {}
         for side in (1, -1):
             h = wind_from_rad + side * off  # the run's heading
             un, ue = math.cos(h), math.sin(h)
             start = (c.north_m - r_out * un, c.east_m - r_out * ue)
             hold = (c.north_m - r_in * un, c.east_m - r_in * ue)
-            lines[side] = (start, hold, math.hypot(start[0] - x, start[1] - y))
-        best = min(lines, key=lambda k: lines[k][2])
-        if self._side == 0 or lines[self._side][2] > lines[best][2] + st.approach_margin_m:
+            far = (c.north_m + r_out * un, c.east_m + r_out * ue, h)
+            lines[side] = (start, hold, far, math.hypot(start[0] - x, start[1] - y))
+        best = min(lines, key=lambda k: lines[k][3])
+        if self._side == 0 or lines[self._side][3] > lines[best][3] + st.approach_margin_m:
             self._side = best
-        start, hold, _ = lines[self._side]
-        return start, hold
+        start, hold, far, _ = lines[self._side]
+        return start, hold, far
+
+    def _hold_radius(self) -> float:
+        """``hold_from_centre_m``, at most the radius less ``stop_radius_m`` (m)."""
+        c = self.station
+        return min(
+            self.settings.hold_from_centre_m, max(c.radius_m - self.settings.stop_radius_m, 0.0)
+        )
 
     def _approach_target(
         self, x: float, y: float, start: tuple[float, float]
@@ -255,6 +271,21 @@ class StationKeeping:
                 t, state, wind, target, st.loiter_switch_m, st.loiter_speed_mps
             )
         d = math.hypot(self._hold[0] - x, self._hold[1] - y)
+        if not self._stopped and self._run is not None:  # the final run: along its line
+            n, e, h = self._run
+            un, ue = math.cos(h), math.sin(h)
+            ahead = (self._hold[0] - x) * un + (self._hold[1] - y) * ue
+            to_centre = math.hypot(x - self.station.north_m, y - self.station.east_m)
+            left = max(ahead, to_centre - self._hold_radius())
+            if left > st.stop_radius_m:  # line of sight: a point on the line ahead
+                k = max(ahead, 0.0) - st.run_lookahead_m
+                target = (self._hold[0] - k * un, self._hold[1] - k * ue)
+                ref = self.steering.toward(t, state, wind, target, st.stop_radius_m)
+                speed = min(st.approach_gain_per_s * left, ref.u_mps)
+                return dataclasses.replace(ref, u_mps=speed)
+            # the run ends abeam of the hold point: the boat holds where it stops
+            self._hold = (x + ahead * un, y + ahead * ue)
+            d = 0.0
         if self._hove and d > st.drift_radius_m:
             self._hove = False
         elif not self._hove and d <= st.stop_radius_m:
