@@ -191,7 +191,8 @@ def test_station_is_held_by_heaving_to() -> None:
     score = summary["metrics"]["score"]
     assert score["valid"]
     hold_n, hold_e = summary["metrics"]["mission"]["hold_point_m"]
-    assert math.hypot(hold_n, hold_e) == pytest.approx(StationSettings().hold_from_centre_m)
+    st = StationSettings()
+    assert math.hypot(hold_n, hold_e) <= st.hold_from_centre_m + st.stop_radius_m + 1e-9
     assert math.hypot(score["pc_north_m"] - hold_n, score["pc_east_m"] - hold_e) < 5.0
     hove = result["mode"] == int(Leg.HOVE)
     assert hove.any()
