@@ -68,13 +68,14 @@ class StationSettings:
         without a turn.
     run_capture_m : the final run starts within this distance of its start point (m).
     run_lookahead_m : on the final run the boat steers for the point of its line this far
-        ahead of where it is abeam (m); the run ends when the hold point is less than
+        ahead of where it is abeam (m; for the hold point itself, on boards, when that point
+        is not sailable directly); the run ends when the hold point is less than
         ``stop_radius_m`` ahead and the boat at most that much further from the centre.
     hold_from_centre_m : the hold point lies this far from the centre, on the final run's line
         before the centre (m; at most the radius less ``stop_radius_m``): the window (which
         starts at the circle) then holds only the last ``radius - hold_from_centre_m`` of the
         run. The run ends abeam of it (within ``stop_radius_m`` along the line), and the boat
-        heaves to and holds there, on its own track.
+        heaves to and holds where the run ended.
     approach_gain_per_s : towards the hold point the speed asked for is this gain times the
         distance left (1/s), at most the polar's.
     stop_radius_m : heave-to: within this distance of the hold point the boat stops, sail eased
@@ -278,13 +279,15 @@ class StationKeeping:
             to_centre = math.hypot(x - self.station.north_m, y - self.station.east_m)
             left = max(ahead, to_centre - self._hold_radius())
             if left > st.stop_radius_m:  # line of sight: a point on the line ahead
-                k = max(ahead, 0.0) - st.run_lookahead_m
+                k = ahead - st.run_lookahead_m
                 target = (self._hold[0] - k * un, self._hold[1] - k * ue)
+                bearing = math.atan2(target[1] - y, target[0] - x)
+                if abs(wrap_angle(bearing - w.from_rad)) < self.steering.angles.beat_rad:
+                    target = self._hold  # to leeward of the line: boards to the hold point
                 ref = self.steering.toward(t, state, wind, target, st.stop_radius_m)
                 speed = min(st.approach_gain_per_s * left, ref.u_mps)
                 return dataclasses.replace(ref, u_mps=speed)
-            # the run ends abeam of the hold point: the boat holds where it stops
-            self._hold = (x + ahead * un, y + ahead * ue)
+            self._hold = (x, y)  # the run ends abeam of the hold point: it holds there
             d = 0.0
         if self._hove and d > st.drift_radius_m:
             self._hove = False
