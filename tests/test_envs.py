@@ -254,6 +254,18 @@ def test_nmpc_policy_reproduces_sailnmpc_run_on_a_short_comb() -> None:
     _assert_reproduces(env, nmpc_policy(env), None)
 
 
+def test_nmpc_policy_reproduces_sailnmpc_run_in_a_current() -> None:
+    """The current reaches the NMPC through the observation (entries CURRENT_NORTH/EAST)."""
+    legs = {f"reference.legs[{i}].duration_s": 40.0 for i in range(3)}
+    sea = {"current.kind": "constant", "current.speed_mps": 0.2, "current.towards_deg": 135.0}
+    overrides = {"scenario.duration_s": 120.0, "guidance.target_fraction": 0.9, **legs, **sea}
+    env = gymnasium.make(LINE, scenario="paper-comb", overrides=overrides, record=True)
+    obs, _ = env.reset(seed=0)
+    east = 0.2 * math.sin(math.radians(135.0))
+    assert obs[Obs.CURRENT_EAST] == pytest.approx(east) == -obs[Obs.CURRENT_NORTH]
+    _assert_reproduces(env, nmpc_policy(env), None)
+
+
 def test_pid_policy_reproduces_the_pid_run() -> None:
     env = gymnasium.make(COURSE, scenario="paper-constant-wind", record=True)
     policy = pid_policy(env)

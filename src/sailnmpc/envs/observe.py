@@ -14,6 +14,8 @@ the rest)::
     16    true wind speed (m/s)
     17    true wind direction, blowing from (rad, clockwise from north)
     18    t (s)                           time of the sample
+    19-20 current north, east (m/s)       water velocity over ground the sample's controller
+                                          is given (0 without a ``[current]``)
 
 Reward: minus the stage cost of the NMPC's objective (paper Eq. 5, spec 4.2) with the
 scenario's NMPC weights (its ``[controller]`` when that is an NMPC, else the default
@@ -40,7 +42,7 @@ from gymnasium import spaces
 from sailnmpc.control.nmpc.problem import NmpcProblem
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import CONTROL_STATE, N_SIM_STATE, S
-from sailnmpc.core.types import Reference, WindSample
+from sailnmpc.core.types import CurrentSample, Reference, WindSample
 from sailnmpc.model.params import Limits
 from sailnmpc.scenarios import schema, sections
 
@@ -58,6 +60,8 @@ class Obs(IntEnum):
     WIND_SPEED = N_SIM_STATE + 6
     WIND_FROM = N_SIM_STATE + 7
     T = N_SIM_STATE + 8
+    CURRENT_NORTH = N_SIM_STATE + 9
+    CURRENT_EAST = N_SIM_STATE + 10
 
 
 N_OBS = N_SIM_STATE + len(Obs)
@@ -118,10 +122,16 @@ class Observer:
         self._u = int(S.U)
 
     def fill(
-        self, out: np.ndarray, state: np.ndarray, ref: Reference, wind: WindSample, t: float
+        self,
+        out: np.ndarray,
+        state: np.ndarray,
+        ref: Reference,
+        wind: WindSample,
+        t: float,
+        current: CurrentSample | None = None,
     ) -> None:
-        """Write the observation of ``state`` (10-entry), ``ref`` and ``wind`` at ``t`` (s)
-        into ``out`` (length :data:`N_OBS`)."""
+        """Write the observation of ``state`` (10-entry), ``ref``, ``wind`` and ``current``
+        (None: no current, entries 0) at ``t`` (s) into ``out`` (length :data:`N_OBS`)."""
         out[:N_SIM_STATE] = state
         u_d, psi_d = ref.u_mps, ref.psi_rad
         out[Obs.U_D] = u_d
@@ -134,6 +144,8 @@ class Observer:
         out[Obs.WIND_SPEED] = wind.speed_mps
         out[Obs.WIND_FROM] = wind.from_rad
         out[Obs.T] = t
+        out[Obs.CURRENT_NORTH] = 0.0 if current is None else current.north_mps
+        out[Obs.CURRENT_EAST] = 0.0 if current is None else current.east_mps
 
     def cost(self, state: np.ndarray, ref: Reference, rates: np.ndarray) -> float:
         """The stage cost (module docstring) of ``state`` against ``ref`` with ``rates``."""

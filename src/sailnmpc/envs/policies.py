@@ -1,10 +1,11 @@
 """Controllers of the package as policies on an environment's observation.
 
 ``policy(obs) -> action`` rebuilds from the observation what the closed loop of ``sailnmpc
-run`` gives a controller (the 10-entry state, ``Reference(u_d, psi_d)``, the wind sample and
-``t``) and returns the controller's rates as an action of the environment (physical or
-normalised). Driven this way the NMPC of a scenario reproduces ``sailnmpc run`` of it: same
-samples, same rates, same metrics. Call :meth:`ControllerPolicy.reset` after each
+run`` gives a controller (the 10-entry state, ``Reference(u_d, psi_d)``, the wind sample, the
+current sample when the scenario has a ``[current]`` and ``t``) and returns the controller's
+rates as an action of the environment (physical or normalised). Driven this way the NMPC of a
+scenario reproduces ``sailnmpc run`` of it, in a current too: same samples, same rates, same
+metrics. Call :meth:`ControllerPolicy.reset` after each
 ``env.reset()`` (it clears warm starts and integrators).
 """
 
@@ -16,7 +17,7 @@ import numpy as np
 
 from sailnmpc.campaign.edit import apply_overrides
 from sailnmpc.core.state import N_SIM_STATE
-from sailnmpc.core.types import Command, Controller, Reference, WindSample
+from sailnmpc.core.types import Command, Controller, CurrentSample, Reference, WindSample
 from sailnmpc.envs.observe import Obs
 from sailnmpc.scenarios import build, schema
 
@@ -36,6 +37,7 @@ class ControllerPolicy:
     def __init__(self, controller: Controller, env: Any) -> None:
         self.controller = controller
         self._env = env.unwrapped
+        self._has_current = self._env.setup.current is not None
         self.last_command: Command | None = None
 
     def reset(self) -> None:
@@ -48,7 +50,12 @@ class ControllerPolicy:
         state = np.array(obs[:N_SIM_STATE], dtype=float)
         ref = Reference(float(obs[Obs.U_D]), float(obs[Obs.PSI_D]))
         wind = WindSample(float(obs[Obs.WIND_SPEED]), float(obs[Obs.WIND_FROM]))
-        cmd = self.controller(float(obs[Obs.T]), state, ref, wind)
+        current = (
+            CurrentSample(float(obs[Obs.CURRENT_NORTH]), float(obs[Obs.CURRENT_EAST]))
+            if self._has_current
+            else None
+        )
+        cmd = self.controller(float(obs[Obs.T]), state, ref, wind, current)
         self.last_command = cmd
         return self._env.action_of(cmd.rates_radps)
 

@@ -193,9 +193,9 @@ class SailEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         """Write the current observation into ``out`` (length ``N_OBS``)."""
         ep = self.episode
         if self.observe_estimate:
-            self._observer.fill(out, ep.estimate, ep.ref, ep.wind_estimate, ep.t)
+            self._observer.fill(out, ep.estimate, ep.ref, ep.wind_estimate, ep.t, ep.current)
         else:
-            self._observer.fill(out, ep.state, ep.ref, ep.wind, ep.t)
+            self._observer.fill(out, ep.state, ep.ref, ep.wind, ep.t, ep.current)
         if ep.outcome is Outcome.DIVERGED:  # a non-finite state ends the episode: keep obs finite
             np.nan_to_num(out, copy=False, nan=0.0, posinf=1e12, neginf=-1e12)
 
