@@ -216,6 +216,16 @@ class TrajectoryGuidance:
         t_left = self.trajectory.time_to_corner(t) - self.params.corner_lead_s
         return t_left if t_left > 0.0 else math.inf
 
+    def _tack_due(self, sigma: int, y_e: float, y_e_rate: float) -> bool:
+        """Whether the zigzag's next tack is due within ``tack_entry_s`` (s): moving outwards
+        on a completed tack, the predicted error ``y_e + tack_lead_s dy_e/dt`` reaches the
+        corridor within that time."""
+        p, zz = self.params, self.zigzag
+        out = sigma * y_e_rate
+        if p.tack_entry_s <= 0.0 or not zz.tack_complete or out <= 0.05:
+            return False
+        return (zz.corridor_m - sigma * y_e) / out - p.tack_lead_s <= p.tack_entry_s
+
     def __call__(
         self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
     ) -> Reference:
@@ -284,6 +294,8 @@ class TrajectoryGuidance:
             u_max = self.speed_limit(psi_d, wind)
             u_a_water = u_a if cur is None else u_a - along_across(cur, psi_a)[0]
             speed = zigzag_speed(u_a_water, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
+            if cur is not None and self._tack_due(sigma, y_e, y_e_rate):
+                speed = max(speed, u_max)  # into the tack at full speed (tack_entry_s)
             mode, saturated, clipped, tacking = self.MODE_ZIGZAG, False, False, not zz.tack_complete
         else:
             assert cmd is not None
