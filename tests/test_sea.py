@@ -242,3 +242,27 @@ def test_tables_can_be_added_by_set_and_rotate() -> None:
     data = {"current": {"kind": "constant", "towards_deg": 10.0}, "waves": {"from_deg": 170.0}}
     rotate_data(data, 45.0, "r")
     assert data["current"]["towards_deg"] == 55.0 and data["waves"]["from_deg"] == -145.0
+
+
+@pytest.mark.parametrize("y_m, due", [(4.0, True), (-2.0, False)])
+def test_in_a_current_the_zigzag_enters_its_tack_at_full_speed(y_m: float, due: bool) -> None:
+    from sailnmpc.guidance.los import GuidanceParams
+    from sailnmpc.guidance.tracking import ConstantSpeedLimit, TrajectoryGuidance
+    from sailnmpc.guidance.trajectory import StraightLegTrajectory
+
+    # upwind leg north at 0.3 m/s, wind from the north; the boat 1 m ahead of its target on
+    # the starboard board (heading 50 deg, 1 m/s: 0.77 m/s outwards), d = 10 m, tack lead 4 s
+    p = GuidanceParams()
+    state = np.array([1.0, 0.0, 0.0, 0.0, 0.0, R(50.0), 4.0, y_m, 0.0, 0.0])
+    wind, against = WindSample(12.0, 0.0), CurrentSample(-0.2, 0.0)
+    speeds = {}
+    for current in (None, against):
+        guid = TrajectoryGuidance(StraightLegTrajectory([(100.0, 0.3, 0.0)]), p,
+                                  ConstantSpeedLimit(1.5))  # fmt: skip
+        ref = guid(10.0, state, wind, current)
+        assert ref.tack == 1 and ref.x_e_m == pytest.approx(1.0)
+        speeds[current is None] = guid.last.speed_mps
+    # ahead of the target the speed law slows the boat; in a current, with the next tack due
+    # within tack_entry_s = 8 s ((10 - 4) / 0.77 - 4 = 3.8 s), it asks for U_max instead
+    assert speeds[True] < 1.5
+    assert (speeds[False] == 1.5) is due
