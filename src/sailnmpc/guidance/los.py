@@ -65,11 +65,14 @@ class GuidanceParams:
         to a line, e.g. joining a leg after a corner); 0 = the paper's laws on y_e.
     tack_lead_s : the zigzag switches side when the cross-track error predicted this far ahead
         (s) reaches the corridor, ``y_e + tack_lead_s * dy_e/dt`` (0: the paper's rule on y_e).
-    tack_entry_s : in a current (guidance over ground), the zigzag asks for U_max this long
-        (s) before its next tack is due (the predicted error reaching the corridor): a boat
-        slowed by the speed law to a reduced target enters the tack slowly, nearly stops in
-        it, and the current sets it back (comb, 0.2 m/s towards 135 deg: 0.56 m/s into the
-        tack, 5.4 m of along-track loss). 0 = off; no effect without a current.
+    tack_entry_s : in a current against the leg (guidance over ground), the zigzag asks for
+        U_max this long (s) before its next tack is due (the predicted error reaching the
+        corridor): a boat slowed by the speed law to a reduced target enters the tack slowly,
+        nearly stops in it, and the current sets it back (comb, 0.2 m/s towards 135 deg: 0.56
+        m/s into the tack, 5.4 m of along-track loss). 0 = off; no effect in still water or
+        in a current with or across the leg (there a slow tack loses nothing to the current,
+        and a boat at full speed that cannot slow below the floor runs ahead: towards 0 deg,
+        leg-2 mean |x_e| 30 m).
     tack_complete_tol_rad : a tack counts as complete once the heading is on the commanded side
         of the wind and within this angle of the commanded zigzag heading (rad).
     zigzag_exit_margin_rad : hysteresis for leaving zigzag *within* a leg (wind shifts): leave

@@ -292,9 +292,9 @@ class TrajectoryGuidance:
             sigma = zz.update(t, psi, psi_tw, y_e, y_e_rate, t_left, goal)
             psi_d = zigzag_heading(psi_tw, sigma, p)
             u_max = self.speed_limit(psi_d, wind)
-            u_a_water = u_a if cur is None else u_a - along_across(cur, psi_a)[0]
-            speed = zigzag_speed(u_a_water, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
-            if cur is not None and self._tack_due(sigma, y_e, y_e_rate):
+            c_par = 0.0 if cur is None else along_across(cur, psi_a)[0]
+            speed = zigzag_speed(u_a - c_par, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
+            if c_par < 0.0 and self._tack_due(sigma, y_e, y_e_rate):
                 speed = max(speed, u_max)  # into the tack at full speed (tack_entry_s)
             mode, saturated, clipped, tacking = self.MODE_ZIGZAG, False, False, not zz.tack_complete
         else:
