@@ -294,7 +294,7 @@ class TrajectoryGuidance:
             u_max = self.speed_limit(psi_d, wind)
             c_par = 0.0 if cur is None else along_across(cur, psi_a)[0]
             speed = zigzag_speed(u_a - c_par, psi_a_dot, x_e, y_e, psi_d, psi_a, beta, u_max, p)
-            if c_par < 0.0 and self._tack_due(sigma, y_e, y_e_rate):
+            if c_par < -1e-6 and self._tack_due(sigma, y_e, y_e_rate):  # against the leg
                 speed = max(speed, u_max)  # into the tack at full speed (tack_entry_s)
             mode, saturated, clipped, tacking = self.MODE_ZIGZAG, False, False, not zz.tack_complete
         else:
