@@ -214,7 +214,7 @@ class ExternalController:
         self.client.reset()
         self.inner_times = []
 
-    def __call__(self, t, state, ref, wind):
+    def __call__(self, t, state, ref, wind, current=None):
         """One control step: solve for the current parameters, return a ``Command``."""
         from sailnmpc.core.status import SolveStatus
         from sailnmpc.core.types import Command
@@ -252,7 +252,7 @@ class NaiveOptiController:
     def reset(self) -> None:
         """Nothing to forget (no warm start)."""
 
-    def __call__(self, t, state, ref, wind):
+    def __call__(self, t, state, ref, wind, current=None):
         """One control step: build and solve the Opti problem, return a ``Command``."""
         import casadi as ca
 
