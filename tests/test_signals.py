@@ -25,6 +25,14 @@ from tests.test_outputs import OLD, is_complete_run, leftovers, snapshot
 
 psutil = pytest.importorskip("psutil")
 
+
+def _interruptible() -> None:
+    """In the child, before exec: SIGINT back to its default, so that Python installs its
+    KeyboardInterrupt handler even when the test runner was started with SIGINT ignored (a
+    background job of a non-interactive shell inherits SIG_IGN)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 # Runs the CLI after making it pause (flag file written, then sleep) at one point:
 # "simulate" (sample 20 of the loop), "write" (all run files written into the temporary
 # folder, report not yet), "commit" (inside the swap, where signals are deferred).
@@ -123,6 +131,7 @@ def test_a_signal_leaves_the_old_folder_or_the_new_one(
         stderr=subprocess.PIPE,
         text=True,
         env=ENV,
+        preexec_fn=_interruptible,
     )
     try:
         wait_for(lambda: flag.exists() or proc.poll() is not None, what=f"the {point} step")
@@ -158,6 +167,7 @@ def test_two_processes_writing_one_folder(scenario_file, tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=ENV,
+        preexec_fn=_interruptible,
     )
     try:
         wait_for(lambda: flag.exists() or first.poll() is not None, what="the first run")
@@ -213,6 +223,7 @@ def _sweep(path: Path, out: Path, seeds: int, sleep_s: float = 0.0) -> subproces
         stderr=subprocess.PIPE,
         text=True,
         env=env,
+        preexec_fn=_interruptible,
         start_new_session=True,  # its own process group, as in a terminal
     )
 
