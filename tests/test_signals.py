@@ -33,6 +33,18 @@ def _interruptible() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def _drive(point: str, flag: Path, argv: list[str]) -> subprocess.Popen:
+    """Start the CLI under :data:`DRIVER`, pausing at ``point`` (``flag`` written there)."""
+    return subprocess.Popen(
+        [sys.executable, "-c", DRIVER, point, str(flag), *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+        preexec_fn=_interruptible,
+    )
+
+
 # Runs the CLI after making it pause (flag file written, then sleep) at one point:
 # "simulate" (sample 20 of the loop), "write" (all run files written into the temporary
 # folder, report not yet), "commit" (inside the swap, where signals are deferred).
@@ -125,14 +137,7 @@ def test_a_signal_leaves_the_old_folder_or_the_new_one(
             (out / name).write_bytes(blob)
     flag = tmp_path / "flag"
     argv = ["run", str(scenario_file()), "--out", str(out), "--quiet", "--force"]
-    proc = subprocess.Popen(
-        [sys.executable, "-c", DRIVER, point, str(flag), *argv],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-        preexec_fn=_interruptible,
-    )
+    proc = _drive(point, flag, argv)
     try:
         wait_for(lambda: flag.exists() or proc.poll() is not None, what=f"the {point} step")
         assert proc.poll() is None, proc.communicate()[1]
@@ -161,14 +166,7 @@ def test_two_processes_writing_one_folder(scenario_file, tmp_path):
     out = tmp_path / "x"
     flag = tmp_path / "flag"
     argv = ["run", str(scenario_file()), "--out", str(out), "--quiet"]
-    first = subprocess.Popen(
-        [sys.executable, "-c", DRIVER, "simulate", str(flag), *argv],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-        preexec_fn=_interruptible,
-    )
+    first = _drive("simulate", flag, argv)
     try:
         wait_for(lambda: flag.exists() or first.poll() is not None, what="the first run")
         second = subprocess.run(

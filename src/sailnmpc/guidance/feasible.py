@@ -170,6 +170,15 @@ def tacking_made_good(
     return w * along[0] + (1.0 - w) * along[1]
 
 
+def leeway_rad(polar: Polar, twa_rad: float) -> float:
+    """Angle (rad) from the heading to the course over ground at the polar's trim on
+    ``twa_rad``: ``atan2(v cos(phi), u)`` (paper Eq. 2; positive clockwise, i.e. away from a
+    wind on the port side)."""
+    u = float(polar.speed_at(twa_rad))
+    v = float(polar.sway_at(twa_rad))
+    return math.atan2(v * math.cos(float(polar.roll_at(twa_rad))), max(u, 1e-6))
+
+
 def close_hauled_course(polar: Polar, board_rad: float) -> float:
     """Angle off the wind (rad, >= ``board_rad``) of the course over ground sailed at the
     heading ``board_rad`` off the wind (the zigzag's board and the LOS no-go clip,
@@ -181,9 +190,7 @@ def close_hauled_course(polar: Polar, board_rad: float) -> float:
     LOS heading, and is made good by tacking. The angle does not depend on the wind speed in
     the polar's linear scaling (u and v scale alike).
     """
-    u = float(polar.speed_at(board_rad))
-    v = float(polar.sway_at(board_rad))
-    leeway = math.atan2(v * math.cos(float(polar.roll_at(board_rad))), u) if u > 0.0 else 0.0
+    leeway = leeway_rad(polar, board_rad) if float(polar.speed_at(board_rad)) > 0.0 else 0.0
     return board_rad + max(leeway, 0.0)
 
 

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sailnmpc.core.angles import wrap_angle
-from sailnmpc.guidance.feasible import made_good
+from sailnmpc.guidance.feasible import leeway_rad, made_good
 
 if TYPE_CHECKING:
     from sailnmpc.model.polar import Polar
@@ -61,15 +61,6 @@ class SailingAngles:
     beat_cog_rad: float
     run_rad: float
     run_cog_rad: float
-
-
-def leeway_rad(polar: Polar, twa_rad: float) -> float:
-    """Angle (rad) from the heading to the course over ground at the polar's trim on
-    ``twa_rad``: ``atan2(v cos(phi), u)`` (positive clockwise, i.e. away from a wind on the
-    port side)."""
-    u = polar.speed_at(twa_rad)
-    v = polar.sway_at(twa_rad)
-    return math.atan2(v * math.cos(polar.roll_at(twa_rad)), max(u, 1e-6))
 
 
 def sailing_angles(polar: Polar, beat_min_rad: float, run_max_rad: float) -> SailingAngles:
