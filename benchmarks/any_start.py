@@ -3,7 +3,7 @@
 Run::
 
     python benchmarks/any_start.py setpoints [--grid lean|medium|full] [--wind-speed 12]
-        [--set KEY=VALUE ...]
+        [--set KEY=VALUE ...] [--wind-kind constant|paper-variable] [--h0 DEG ...]
     python benchmarks/any_start.py courses [--set KEY=VALUE ...]
 
 Every run is a scenario built through the schema (:func:`parse_scenario` on a dict) and run
@@ -14,7 +14,7 @@ headings every 15 deg from 50 to 310 deg off the wind (``--grid lean``: a subset
 constant wind and the paper's variable wind, from two directions. A run passes when over
 t = 100-150 s mean |heading error| <= 1 deg and mean |u - u_d| <= 0.05 m/s (at 8 / 16 m/s and
 u_d beyond the polar: speed >= 90 % of the polar's), no u < 0 after 30 s and |roll| <= 25 deg
-after 15 s.
+after 15 s; a run that capsizes (``plant.capsize_deg``) or diverges fails as such.
 
 Course changes: steady sailing, then a new heading every 60 s (tacks and gybes); each change
 passes when heading within 2 deg and speed within 0.1 m/s of the target (held 5 s) are
@@ -34,6 +34,7 @@ import numpy as np
 
 from sailnmpc.api import simulate_scenario
 from sailnmpc.scenarios.schema import parse_scenario
+from sailnmpc.sim.log import Outcome
 
 ROLL_MAX_DEG = 25.0
 
@@ -110,6 +111,14 @@ def run_setpoint(case: Case, controller: dict, polars: dict) -> dict:
     u = res["u_mps"]
     err = wrap_deg(np.degrees(res["psi_rad"]) - hd)
     roll = np.degrees(res["phi_rad"])
+    if res.outcome is not Outcome.COMPLETED:  # capsized or diverged: nothing to judge
+        return {
+            "case": case, "mean_err_deg": math.nan, "mean_u": math.nan,
+            "polar": polar_speed(polars, case.wind_speed, case.course),
+            "max_roll_deg": math.nan, "max_roll_all_deg": float(np.max(np.abs(roll))),
+            "ds_end_deg": math.nan, "fails": [res.outcome.value], "wall_s": wall,
+            "solve_ms_p50": float(np.median(res["solve_time_s"]) * 1e3),
+        }  # fmt: skip
     win = t >= 100.0 - 1e-9
     mean_err = float(np.mean(np.abs(err[win])))
     mean_u = float(np.mean(u[win]))
@@ -178,7 +187,12 @@ def parse_sets(items: list[str]) -> dict:
 
 def main_setpoints(args: argparse.Namespace) -> int:
     controller = parse_sets(args.set)
-    cases = setpoint_cases(args.grid, args.wind_speed)
+    cases = [
+        c
+        for c in setpoint_cases(args.grid, args.wind_speed)
+        if (args.wind_kind is None or c.wind_kind == args.wind_kind)
+        and (args.h0 is None or c.heading0 in args.h0)
+    ]
     polars: dict = {}
     rows = []
     print(f"# set-points, grid {args.grid}, controller {controller or 'defaults'}", flush=True)
@@ -197,7 +211,7 @@ def main_setpoints(args: argparse.Namespace) -> int:
         )
     n_fail = sum(1 for r in rows if r["fails"])
     print(f"\nPASS {len(rows) - n_fail} / {len(rows)}  (FAIL {n_fail})")
-    for key in ("heading", "speed", "u<0", "roll"):
+    for key in ("heading", "speed", "u<0", "roll", *(o.value for o in Outcome)):
         print(f"  failing {key}: {sum(1 for r in rows if key in r['fails'])}")
     walls = [r["wall_s"] for r in rows]
     print(f"  wall per 150 s run: median {np.median(walls):.1f} s; "
@@ -278,6 +292,10 @@ def main() -> int:
     sp.add_argument("--grid", choices=("lean", "medium", "full"), default="lean")
     sp.add_argument("--wind-speed", type=float, default=12.0, help="mean wind (m/s), not full")
     sp.add_argument("--set", action="append", default=[])
+    sp.add_argument("--wind-kind", choices=("constant", "paper-variable"), default=None,
+                    help="only the runs in this wind")  # fmt: skip
+    sp.add_argument("--h0", type=float, nargs="+", default=None,
+                    help="only these initial headings (deg off the wind)")  # fmt: skip
     cp = sub.add_parser("courses")
     cp.add_argument("--set", action="append", default=[])
     args = ap.parse_args()
