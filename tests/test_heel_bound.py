@@ -81,7 +81,45 @@ def test_default_controller_survives_a_16_mps_beam_on_start_near_the_bound(
                         "P": [5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0]}):  # fmt: skip
         res = _run(heading0, course, 16.0, controller)
         assert res["t_s"][-1] >= 59.8  # not capsized
+        # at 16 m/s the leeward start-up ease would capsize: the wing goes to windward
+        k = int(np.searchsorted(res["t_s"], 2.0))
+        windward = 1.0 if heading0 == 90.0 else -1.0
+        assert windward * res["delta_s_rad"][k] > math.radians(15.0)
         roll = np.abs(np.degrees(res["phi_rad"]))
         assert bound - 0.01 <= np.max(roll) <= bound + 1.0
         if controller.get("sail_side") is None:
             assert np.max(roll[res["t_s"] >= 15.0]) <= 25.0
+
+
+def _leg(heading0: float, wind_speed: float, controller: dict, duration: float) -> dict:
+    """The comb's first leg (beam reach, course 90 deg, wind from the north) from ``heading0``."""
+    data = {
+        "scenario": {"name": "t-beam-leg", "duration_s": duration},
+        "initial": {"u_mps": 0.5, "heading_deg": heading0},
+        "wind": {"kind": "constant", "speed_mps": wind_speed, "from_deg": 0.0},
+        "reference": {
+            "kind": "trajectory",
+            "legs": [{"duration_s": duration, "speed_mps": 1.0, "course_deg": 90.0}],
+        },
+        "controller": controller,
+    }
+    return simulate_scenario(parse_scenario(data))
+
+
+@pytest.mark.parametrize("heading0", [90.0, 270.0])
+def test_start_ease_puts_the_wing_to_leeward_and_joins_a_beam_reach_leg(heading0: float) -> None:
+    """Beam-on at 12 m/s, wing at 0: the start-up ease eases the wing to leeward from the first
+    samples (boom to starboard with the wind on the port beam, heading 90) and the boat joins
+    the beam-reach leg within 12 m (10.1 m measured); without it (``start_ease_roll_max_deg = 0``) the NMPC
+    eases to windward, the wing has to come across the boat later and the boat is blown
+    more than 15 m to leeward of the line (19.9 m)."""
+    leeward = -1.0 if heading0 == 90.0 else 1.0  # sign of the leeward wing angle
+    on = _leg(heading0, 12.0, {"kind": "nmpc"}, 100.0)
+    off = _leg(heading0, 12.0, {"kind": "nmpc", "start_ease_roll_max_deg": 0.0}, 100.0)
+    k = int(np.searchsorted(on["t_s"], 2.0))
+    assert leeward * on["delta_s_rad"][k] > math.radians(15.0)
+    assert leeward * off["delta_s_rad"][k] < -math.radians(15.0)
+    for res in (on, off):
+        assert np.max(np.abs(np.degrees(res["phi_rad"]))) < 50.0
+    # the leg runs east from the origin: the cross-track error is the north offset x
+    assert np.max(np.abs(on["x_m"])) <= 12.0 < 15.0 < np.max(np.abs(off["x_m"]))

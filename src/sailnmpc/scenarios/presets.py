@@ -34,7 +34,7 @@ PAPER: dict[str, dict[str, Any]] = {
         "nogo_setpoints": "as-given",
         "leeward_tack": "none",
     },
-    "nmpc": {"P": [5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0]},
+    "nmpc": {"P": [5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0], "start_ease_roll_max_deg": 0.0},
 }
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from sailnmpc.control.nmpc.options import Backend, SolverOptions
 from sailnmpc.control.nmpc.problem import NmpcProblem, NogoResume
 from sailnmpc.control.nmpc.rti import RtiSolver
-from sailnmpc.control.nmpc.sailside import IDLE, SailSide
+from sailnmpc.control.nmpc.sailside import IDLE, SailSide, apparent_wind_angle
 from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.control.nmpc.solvers import IpoptSolver, NmpcSolver, SolveResult
 from sailnmpc.control.nmpc.transcription import Transcription
@@ -122,6 +122,7 @@ class NmpcController:
         self.solver = make_solver(self.transcription, self.options) if solver is None else solver
         dt = self.problem.sample_time_s
         self.sail_side = SailSide(boat, limits.sail_max_rad, dt, sail_side)
+        self._boat = boat
         self.sail_plan = IDLE
         self._rate_max = self.transcription.rate_max
         self._rate_min = -self._rate_max
@@ -142,6 +143,33 @@ class NmpcController:
         self.last_nogo_on = math.nan
         self.sail_side.reset()
         self.sail_plan = IDLE
+
+    def _start_guess(
+        self,
+        state: np.ndarray,
+        wind: WindSample,
+        p: np.ndarray,
+        current: CurrentSample | None,
+    ) -> np.ndarray:
+        """The first solve's warm start: the zero-rate rollout, or with the wing eased to
+        leeward at its full rate (``NmpcProblem.start_ease_roll_max_rad``)."""
+        tr = self.transcription
+        bound = self.problem.start_ease_roll_max_rad
+        if bound <= 0.0:
+            return tr.initial_guess(p)
+        beta = apparent_wind_angle(state, wind.speed_mps, wind.from_rad, self._boat, current)
+        ds0 = float(state[S.DS])
+        across = abs(math.sin(beta - ds0)) >= math.sin(math.radians(60.0))
+        if not across or ds0 * beta > 0.0:  # wing near the wind's line, or already to leeward
+            return tr.initial_guess(p)
+        rate = math.copysign(float(self._rate_max[0]), beta)  # leeward: the side beta is on
+        step = rate * self.problem.sample_time_s
+        k = np.arange(1, tr.horizon + 1)
+        us = np.zeros((tr.horizon, N_INPUT))
+        us[:, 0] = np.where(np.abs(ds0 + step * k) <= self.limits.sail_max_rad, rate, 0.0)
+        guess = tr.initial_guess(p, us)
+        phi = tr.unpack(guess)[0][:, control_index(S.PHI)]
+        return guess if float(np.max(np.abs(phi))) <= bound else tr.initial_guess(p)
 
     def parameters(
         self,
@@ -193,7 +221,7 @@ class NmpcController:
         )
         p = self.parameters(state, ref, wind, current)
         if self._plan is None:
-            guess = tr.initial_guess(p)
+            guess = self._start_guess(state, wind, p, current)
             lam_g = lam_x = None
         else:
             guess = tr.with_feasible_slacks(tr.shift_propagated(self._plan, p), p)

@@ -9,6 +9,7 @@ that carries the per-sample values into the NLP built once.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 
@@ -72,6 +73,16 @@ class NmpcProblem:
         bound and rho1 = 10 the initial turn of Scenario 1 heels to 27-31 deg.
     nogo_resume : NogoResume
         When the no-go constraint comes back after a tack.
+    start_ease_roll_max_rad : float
+        Start-up ease (not in the paper; 0 turns it off). On the first solve, with the wing
+        across the apparent wind (more than 60 deg from it) and not to leeward, the default
+        warm start (zero rates) leads the NMPC to ease the wing to *windward*, which heels
+        least in the first seconds (the boat drifts sideways and unloads) but leaves the wing
+        on the side that does not drive, caught at the windward stop (the sail-side trap);
+        the first solve is then warm-started with the wing eased to leeward at its full rate
+        instead, if that guess's predicted |roll| stays within this bound (rad). Beam-on at
+        12 m/s that heels to 46 instead of 42 deg but joins a beam-reach leg at once; at
+        16 m/s the leeward ease would capsize and the bound keeps the windward one.
     """
 
     horizon: int = setting(30, ge=1, le=500)
@@ -85,6 +96,7 @@ class NmpcProblem:
     no_go_half_rad: float | None = setting(None, ge=0.0, lt=1.5707963267948966)
     roll_hard_from_stage: int = setting(3, ge=1)
     nogo_resume: NogoResume = setting(NogoResume.OUTSIDE)
+    start_ease_roll_max_rad: float = setting(math.radians(50.0), ge=0.0, le=math.pi / 2)
 
     def __post_init__(self) -> None:
         for name in ("P", "Q", "R"):
