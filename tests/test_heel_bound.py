@@ -110,9 +110,9 @@ def _leg(heading0: float, wind_speed: float, controller: dict, duration: float) 
 def test_start_ease_puts_the_wing_to_leeward_and_joins_a_beam_reach_leg(heading0: float) -> None:
     """Beam-on at 12 m/s, wing at 0: the start-up ease eases the wing to leeward from the first
     samples (boom to starboard with the wind on the port beam, heading 90) and the boat joins
-    the beam-reach leg within 12 m (10.1 m measured); without it (``start_ease_roll_max_deg = 0``) the NMPC
-    eases to windward, the wing has to come across the boat later and the boat is blown
-    more than 15 m to leeward of the line (19.9 m)."""
+    the beam-reach leg within 12 m (10.1 m measured); without it
+    (``start_ease_roll_max_deg = 0``) the NMPC eases to windward, the wing has to come across
+    the boat later and the boat is blown more than 15 m to leeward of the line (19.9 m)."""
     leeward = -1.0 if heading0 == 90.0 else 1.0  # sign of the leeward wing angle
     on = _leg(heading0, 12.0, {"kind": "nmpc"}, 100.0)
     off = _leg(heading0, 12.0, {"kind": "nmpc", "start_ease_roll_max_deg": 0.0}, 100.0)
