@@ -211,7 +211,8 @@ def main_setpoints(args: argparse.Namespace) -> int:
         )
     n_fail = sum(1 for r in rows if r["fails"])
     print(f"\nPASS {len(rows) - n_fail} / {len(rows)}  (FAIL {n_fail})")
-    for key in ("heading", "speed", "u<0", "roll", *(o.value for o in Outcome)):
+    ends = [o.value for o in Outcome if o is not Outcome.COMPLETED]
+    for key in ("heading", "speed", "u<0", "roll", *ends):
         print(f"  failing {key}: {sum(1 for r in rows if key in r['fails'])}")
     walls = [r["wall_s"] for r in rows]
     print(f"  wall per 150 s run: median {np.median(walls):.1f} s; "
