@@ -135,6 +135,7 @@ def least_peak_roll(
         opti.set_initial(xv, xs.T)
         opti.set_initial(wv, guess.T)
         opti.set_initial(peak, float(np.max(np.abs(xs[:, S.PHI]))))
+        sol: ca.OptiSol | ca.OptiAdvanced
         try:
             sol, status = opti.solve(), "optimal"
         except RuntimeError:
