@@ -73,11 +73,12 @@ def test_default_controller_survives_a_16_mps_beam_on_start_near_the_bound(
 ) -> None:
     """The default NMPC from a 16 m/s beam-on start (constant wind) cannot heel less than the
     optimal-control bound, comes within 1 deg of it without capsizing, and keeps the Table 1
-    roll bound from 15 s on; the paper's literal NMPC (no sail-side supervisor, paper
-    weights) eases the same way and heels as far."""
+    roll bound from 15 s on; the paper's literal NMPC (no sail-side supervisor, no start-up
+    ease, paper weights) eases the same way and heels as far."""
     bound = 58.64  # deg, benchmarks/beam_on_start.py (all six guesses)
     for controller in ({"kind": "nmpc"},
                        {"kind": "nmpc", "sail_side": {"enabled": False},
+                        "start_ease_roll_max_deg": 0.0,
                         "P": [5.0, 0.0, 0.0, 0.0, 5.0, 16.0, 0.0, 0.0]}):  # fmt: skip
         res = _run(heading0, course, 16.0, controller)
         assert res["t_s"][-1] >= 59.8  # not capsized
