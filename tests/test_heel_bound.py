@@ -93,14 +93,15 @@ def test_default_controller_survives_a_16_mps_beam_on_start_near_the_bound(
 
 
 def _leg(heading0: float, wind_speed: float, controller: dict, duration: float) -> dict:
-    """The comb's first leg (beam reach, course 90 deg, wind from the north) from ``heading0``."""
+    """A beam-reach leg on the course ``heading0`` (wind from the north; 90 deg: the comb's
+    first leg), started on it."""
     data = {
         "scenario": {"name": "t-beam-leg", "duration_s": duration},
         "initial": {"u_mps": 0.5, "heading_deg": heading0},
         "wind": {"kind": "constant", "speed_mps": wind_speed, "from_deg": 0.0},
         "reference": {
             "kind": "trajectory",
-            "legs": [{"duration_s": duration, "speed_mps": 1.0, "course_deg": 90.0}],
+            "legs": [{"duration_s": duration, "speed_mps": 1.0, "course_deg": heading0}],
         },
         "controller": controller,
     }
@@ -111,7 +112,7 @@ def _leg(heading0: float, wind_speed: float, controller: dict, duration: float) 
 def test_start_ease_puts_the_wing_to_leeward_and_joins_a_beam_reach_leg(heading0: float) -> None:
     """Beam-on at 12 m/s, wing at 0: the start-up ease eases the wing to leeward from the first
     samples (boom to starboard with the wind on the port beam, heading 90) and the boat joins
-    the beam-reach leg within 12 m (10.1 m measured); without it
+    the beam-reach leg it starts on within 12 m (10.1 m measured); without it
     (``start_ease_roll_max_deg = 0``) the NMPC eases to windward, the wing has to come across
     the boat later and the boat is blown more than 15 m to leeward of the line (19.9 m)."""
     leeward = -1.0 if heading0 == 90.0 else 1.0  # sign of the leeward wing angle
@@ -122,5 +123,5 @@ def test_start_ease_puts_the_wing_to_leeward_and_joins_a_beam_reach_leg(heading0
     assert leeward * off["delta_s_rad"][k] < -math.radians(15.0)
     for res in (on, off):
         assert np.max(np.abs(np.degrees(res["phi_rad"]))) < 50.0
-    # the leg runs east from the origin: the cross-track error is the north offset x
+    # the leg runs east or west from the origin: the cross-track error is the north offset x
     assert np.max(np.abs(on["x_m"])) <= 12.0 < 15.0 < np.max(np.abs(off["x_m"]))
