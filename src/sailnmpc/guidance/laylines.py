@@ -115,6 +115,27 @@ def _side(a: float, prefer: int) -> int:
     return 1 if prefer >= 0 else -1
 
 
+def first_board(heading_rad: float, axis_rad: float, half_rad: float, exit_rad: float) -> int:
+    """The side (+1 / -1) of the first of two boards at ``axis_rad +- half_rad`` (rad).
+
+    A boat heading outside the boards' sector keeps its side (no manoeuvre now). One heading
+    between them, as into the no-go zone, takes the board that turns it least in all: onto
+    it now, and at the target from the other board (the one the target is fetched on after
+    the manoeuvre on the layline) onto the next leg's bearing ``exit_rad`` (rad; each turn
+    the short way).
+    """
+    off = wrap_angle(heading_rad - axis_rad)
+    if abs(off) >= half_rad:
+        return 1 if off > 0.0 else -1
+
+    def cost(s: int) -> float:
+        now = abs(wrap_angle(axis_rad + s * half_rad - heading_rad))
+        out = abs(wrap_angle(exit_rad - (axis_rad - s * half_rad)))
+        return now + out
+
+    return 1 if cost(1) <= cost(-1) else -1
+
+
 def steer(
     t: float,
     bearing_rad: float,
@@ -125,12 +146,16 @@ def steer(
     board: Board,
     min_interval_s: float,
     fetch_rad: float = 0.0,
+    exit_bearing_rad: float | None = None,
 ) -> float:
     """The heading (rad, wrapped) towards ``bearing_rad``; updates ``board`` in place.
 
     ``fetch_rad`` widens the layline by the angle within which the target counts as reached
     (its acceptance radius seen from the boat): the boat tacks once the other board passes
     within it. ``heading_rad`` (the measured heading) breaks the tie of a dead-upwind start.
+    ``exit_bearing_rad`` (the bearing of the leg after the target, rad; ``None``: none)
+    chooses the first board of a beat or a run by :func:`first_board`: the boat reaches the
+    target on the other one after its manoeuvre on the layline, and leaves it from there.
     """
     a_up = wrap_angle(bearing_rad - psi_tw_rad)  # off the wind
     a_down = wrap_angle(bearing_rad - psi_tw_rad - math.pi)  # off dead downwind
@@ -156,6 +181,8 @@ def steer(
             side = _side(wrap_angle(heading_rad - psi_tw_rad - axis), 1)
             if t - board.since_s < min_interval_s:
                 side = _side(a, side)
+            elif exit_bearing_rad is not None:
+                side = first_board(heading_rad, psi_tw_rad + axis, half_heading, exit_bearing_rad)
             board.leg, board.side = leg, side
             return wrap_angle(psi_tw_rad + axis + board.side * half_heading)
     return wrap_angle(psi_tw_rad + heading_for_course(polar, a_up))

@@ -25,6 +25,7 @@ from sailnmpc.core.mission import Mark, Side
 from sailnmpc.core.settings import setting
 from sailnmpc.core.state import S
 from sailnmpc.core.types import CurrentSample, Reference, WindSample
+from sailnmpc.guidance.feasible import best_made_good
 from sailnmpc.guidance.laylines import Board, Leg, SailingAngles, sailing_angles, steer
 from sailnmpc.model.polar import Polar
 
@@ -56,6 +57,19 @@ class WaypointSettings:
         (rad/s; 0: at once), from the measured heading at the start: the controller sees a
         heading error it can follow instead of a step of up to 180 deg (with a step, its short
         horizon turns the wrong way or stalls).
+    rounding_share : a mark without a side is steered for at the point of the circle of this
+        share of its radius round it that is quickest to reach and leave for the next mark
+        (:func:`rounding_point`; 0: its centre). A mark is reached anywhere within its radius,
+        so the edge, not the centre, is what the course is sailed to; the share left inside
+        keeps the boat in the circle for a scored (1 s) sample.
+    plan_exit : a beat or a run to a mark starts on the board that turns the boat least, now
+        and at the mark onto the next leg (:func:`~sailnmpc.guidance.laylines.first_board`);
+        off: on the board of the heading.
+    speed_at_heading : the waypoint course asks for the polar's speed at the boat's measured
+        heading, not at the commanded one: in a turn the speed asked for changes with the
+        heading as the boat turns, instead of stepping to the new course's (a luff from a
+        run onto a beat asked at once for half the speed: the NMPC depowered first and
+        turned late, or stalled head to wind).
     """
 
     overshoot_rad: float = setting(math.radians(5.0), ge=0.0)
@@ -69,6 +83,9 @@ class WaypointSettings:
     turn_speed_share: float = setting(1.0, gt=0.0, le=1.0)
     arrival_period_s: float = setting(1.0, ge=0.0)
     turn_rate_radps: float = setting(0.0, ge=0.0)
+    rounding_share: float = setting(0.5, ge=0.0, lt=1.0)
+    plan_exit: bool = setting(True)
+    speed_at_heading: bool = setting(True)
 
 
 class WindFilter:
@@ -128,6 +145,58 @@ def aim_point(mark: Mark, x: float, y: float) -> tuple[float, float]:
     right = (-de / d, dn / d)  # to the right of the line from the boat to the mark
     k = 0.5 * mark.radius_m * (1.0 if mark.side is Side.PORT else -1.0)
     return mark.north_m + k * right[0], mark.east_m + k * right[1]
+
+
+class MadeGood:
+    """The polar's best velocity made good (m/s) along any bearing off the wind, tacking or
+    gybing freely (:func:`~sailnmpc.guidance.feasible.best_made_good`), tabulated every
+    ``step_rad`` over ``[0, pi]`` (the polar is symmetric about the wind) and interpolated."""
+
+    def __init__(self, polar: Polar, step_rad: float = math.radians(2.0)) -> None:
+        self._twa = np.linspace(0.0, math.pi, round(math.pi / step_rad) + 1)
+        self._vmg = np.array([best_made_good(polar, float(a)) for a in self._twa])
+
+    def __call__(self, bearing_twa_rad: np.ndarray) -> np.ndarray:
+        """The best made good (m/s, at the polar's wind speed) along the bearings (rad off
+        the wind's from-direction)."""
+        a = np.abs(np.remainder(np.asarray(bearing_twa_rad) + math.pi, 2 * math.pi) - math.pi)
+        return np.interp(a, self._twa, self._vmg)
+
+
+Coord = float | np.ndarray
+
+
+def rounding_point(
+    mark: Mark,
+    x: float,
+    y: float,
+    after: tuple[float, float] | None,
+    wind_from_rad: float,
+    made_good: MadeGood,
+    share: float,
+    n_points: int = 72,
+) -> tuple[float, float]:
+    """The point (north, east, m) of the circle of ``share * mark.radius_m`` round ``mark``
+    that minimises the polar's least time from the boat at (``x``, ``y``) to it plus, when
+    ``after`` (the next point, m) is given, from it on to ``after``: each stretch's length
+    over :class:`MadeGood` along its bearing in the wind from ``wind_from_rad`` (rad).
+    ``n_points`` candidates are tried, equally spaced round the circle."""
+    rho = share * mark.radius_m
+    if rho <= 0.0:
+        return mark.north_m, mark.east_m
+    th = np.linspace(0.0, 2 * math.pi, n_points, endpoint=False)
+    pn, pe = mark.north_m + rho * np.cos(th), mark.east_m + rho * np.sin(th)
+
+    def stretch(n0: Coord, e0: Coord, n1: Coord, e1: Coord) -> np.ndarray:
+        dn, de = np.subtract(n1, n0), np.subtract(e1, e0)
+        vmg = made_good(np.arctan2(de, dn) - wind_from_rad)
+        return np.hypot(dn, de) / np.maximum(vmg, 1e-6)
+
+    cost = stretch(x, y, pn, pe)
+    if after is not None:
+        cost = cost + stretch(pn, pe, after[0], after[1])
+    k = int(np.argmin(cost))
+    return float(pn[k]), float(pe[k])
 
 
 class PointSteering:
@@ -205,9 +274,14 @@ class PointSteering:
         target: tuple[float, float],
         radius_m: float,
         speed_mps: float | None = None,
+        exit_bearing_rad: float | None = None,
+        speed_at_measured: bool = False,
     ) -> Reference:
         """The reference towards ``target`` (north, east, m); ``speed_mps`` overrides the
-        speed target (else ``settings.speed_mps`` or the polar's)."""
+        speed target (else ``settings.speed_mps`` or the polar's); ``exit_bearing_rad``, the
+        bearing on from the target (rad), chooses the first board of a beat or a run
+        (:func:`~sailnmpc.guidance.laylines.first_board`); ``speed_at_measured`` asks for
+        the polar's speed at the measured heading instead of the commanded one."""
         x, y, psi = float(state[S.X]), float(state[S.Y]), float(state[S.PSI])
         w = self.wind(t, wind)
         dn, de = target[0] - x, target[1] - y
@@ -224,6 +298,7 @@ class PointSteering:
             self.board,
             self.settings.min_tack_interval_s,
             fetch,
+            exit_bearing_rad,
         )
         if self.board.since_s == t and before != (self.board.leg, self.board.side):
             self.manoeuvres_s.append(t)
@@ -231,7 +306,8 @@ class PointSteering:
         if speed_mps is None:
             speed_mps = self.settings.speed_mps
         if speed_mps is None:
-            speed_mps = self.polar_speed(heading, w) * self.turn_factor(heading, psi)
+            at = psi if speed_at_measured else heading
+            speed_mps = self.polar_speed(at, w) * self.turn_factor(heading, psi)
         heading = self._slew(t, psi, heading)
         return Reference(
             u_mps=speed_mps,
@@ -270,6 +346,7 @@ class WaypointGuidance:
         self.settings = settings or WaypointSettings()
         self.angles = angles_for(polar, no_go_half_rad, self.settings)
         self.steering = PointSteering(polar, self.angles, self.settings, cap_mps)
+        self.made_good = MadeGood(polar)
         self.reset()
 
     def reset(self) -> None:
@@ -297,10 +374,40 @@ class WaypointGuidance:
             self.index += 1
         if self.finished and self._last is not None:
             return self._last
-        mark = self.marks[min(self.index, len(self.marks) - 1)]
-        ref = self.steering.toward(t, state, wind, aim_point(mark, x, y), mark.radius_m)
+        target, inside, exit_bearing = self._target(t, wind, x, y)
+        ref = self.steering.toward(
+            t,
+            state,
+            wind,
+            target,
+            inside,
+            exit_bearing_rad=exit_bearing,
+            speed_at_measured=self.settings.speed_at_heading,
+        )
         self._last = ref
         return ref
+
+    def _target(
+        self, t: float, wind: WindSample, x: float, y: float
+    ) -> tuple[tuple[float, float], float, float | None]:
+        """The point steered for (north, east, m), the radius (m) round it within which the
+        mark counts as fetched, and the bearing (rad) from it to the next mark's centre
+        (``None`` for the last mark, or with ``plan_exit`` off): :func:`rounding_point` for
+        a mark without a side (on the way to the next mark), else :func:`aim_point`."""
+        i = min(self.index, len(self.marks) - 1)
+        mark = self.marks[i]
+        nxt = self.marks[i + 1] if i + 1 < len(self.marks) else None
+        after = None if nxt is None else (nxt.north_m, nxt.east_m)
+        share = self.settings.rounding_share
+        if mark.side is not Side.ANY or share <= 0.0:
+            target, inside = aim_point(mark, x, y), mark.radius_m
+        else:
+            w = self.steering.wind(t, wind)  # the same filtered wind as the steering's at t
+            target = rounding_point(mark, x, y, after, w.from_rad, self.made_good, share)
+            inside = (1.0 - share) * mark.radius_m
+        if after is None or not self.settings.plan_exit:
+            return target, inside, None
+        return target, inside, math.atan2(after[1] - target[1], after[0] - target[0])
 
     def mission_summary(self) -> dict[str, object]:
         """``summary.json`` ``metrics.mission``: ``marks`` (:meth:`mark_summary`), whether all
