@@ -11,7 +11,8 @@ import numpy as np
 from sailnmpc.core.mission import Mark
 from sailnmpc.guidance.feasible import best_made_good
 from sailnmpc.guidance.laylines import Board, first_board, steer
-from sailnmpc.guidance.waypoints import MadeGood, WaypointSettings, angles_for, rounding_point
+from sailnmpc.guidance.rounding import MadeGood, rounding_point
+from sailnmpc.guidance.waypoints import WaypointSettings, angles_for
 from sailnmpc.model.params import BoatParams, Limits
 
 

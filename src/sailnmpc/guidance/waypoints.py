@@ -5,7 +5,15 @@ sample it takes the next mark not yet reached, the bearing to it from the boat, 
 heading of :func:`~sailnmpc.guidance.laylines.steer`: straight (with the polar's leeway
 allowed for) when the bearing is sailable, otherwise the best-VMG boards with a tack (or a
 gybe) on the layline. The speed asked for is the polar's at the commanded heading in the
-(filtered) wind, times ``polar_fraction`` (``speed_mps`` replaces it when given).
+(filtered) wind (at the measured heading with ``speed_at_heading``), times
+``polar_fraction`` (``speed_mps`` replaces it when given).
+
+A mark without a side is steered for at the point of the circle of ``rounding_share`` of its
+radius round it that the polar reaches soonest on the way to the next mark
+(:func:`~sailnmpc.guidance.rounding.rounding_point`): a mark is reached anywhere within its
+radius, so the corner is cut at the circle, not sailed to the centre. A beat or a run to a
+mark starts on the board that turns the boat least now and at the mark onto the next leg
+(:func:`~sailnmpc.guidance.laylines.first_board`).
 
 A mark counts as reached at the first sample within its radius (and, for a side, with the
 mark on that side of the boat's heading); :attr:`WaypointGuidance.arrivals_s` records when.
@@ -25,8 +33,8 @@ from sailnmpc.core.mission import Mark, Side
 from sailnmpc.core.settings import setting
 from sailnmpc.core.state import S
 from sailnmpc.core.types import CurrentSample, Reference, WindSample
-from sailnmpc.guidance.feasible import best_made_good
 from sailnmpc.guidance.laylines import Board, Leg, SailingAngles, sailing_angles, steer
+from sailnmpc.guidance.rounding import MadeGood, rounding_point
 from sailnmpc.model.polar import Polar
 
 
@@ -145,58 +153,6 @@ def aim_point(mark: Mark, x: float, y: float) -> tuple[float, float]:
     right = (-de / d, dn / d)  # to the right of the line from the boat to the mark
     k = 0.5 * mark.radius_m * (1.0 if mark.side is Side.PORT else -1.0)
     return mark.north_m + k * right[0], mark.east_m + k * right[1]
-
-
-class MadeGood:
-    """The polar's best velocity made good (m/s) along any bearing off the wind, tacking or
-    gybing freely (:func:`~sailnmpc.guidance.feasible.best_made_good`), tabulated every
-    ``step_rad`` over ``[0, pi]`` (the polar is symmetric about the wind) and interpolated."""
-
-    def __init__(self, polar: Polar, step_rad: float = math.radians(2.0)) -> None:
-        self._twa = np.linspace(0.0, math.pi, round(math.pi / step_rad) + 1)
-        self._vmg = np.array([best_made_good(polar, float(a)) for a in self._twa])
-
-    def __call__(self, bearing_twa_rad: np.ndarray) -> np.ndarray:
-        """The best made good (m/s, at the polar's wind speed) along the bearings (rad off
-        the wind's from-direction)."""
-        a = np.abs(np.remainder(np.asarray(bearing_twa_rad) + math.pi, 2 * math.pi) - math.pi)
-        return np.interp(a, self._twa, self._vmg)
-
-
-Coord = float | np.ndarray
-
-
-def rounding_point(
-    mark: Mark,
-    x: float,
-    y: float,
-    after: tuple[float, float] | None,
-    wind_from_rad: float,
-    made_good: MadeGood,
-    share: float,
-    n_points: int = 72,
-) -> tuple[float, float]:
-    """The point (north, east, m) of the circle of ``share * mark.radius_m`` round ``mark``
-    that minimises the polar's least time from the boat at (``x``, ``y``) to it plus, when
-    ``after`` (the next point, m) is given, from it on to ``after``: each stretch's length
-    over :class:`MadeGood` along its bearing in the wind from ``wind_from_rad`` (rad).
-    ``n_points`` candidates are tried, equally spaced round the circle."""
-    rho = share * mark.radius_m
-    if rho <= 0.0:
-        return mark.north_m, mark.east_m
-    th = np.linspace(0.0, 2 * math.pi, n_points, endpoint=False)
-    pn, pe = mark.north_m + rho * np.cos(th), mark.east_m + rho * np.sin(th)
-
-    def stretch(n0: Coord, e0: Coord, n1: Coord, e1: Coord) -> np.ndarray:
-        dn, de = np.subtract(n1, n0), np.subtract(e1, e0)
-        vmg = made_good(np.arctan2(de, dn) - wind_from_rad)
-        return np.hypot(dn, de) / np.maximum(vmg, 1e-6)
-
-    cost = stretch(x, y, pn, pe)
-    if after is not None:
-        cost = cost + stretch(pn, pe, after[0], after[1])
-    k = int(np.argmin(cost))
-    return float(pn[k]), float(pe[k])
 
 
 class PointSteering:
