@@ -104,3 +104,27 @@ def test_steer_uses_the_exit_bearing_only_to_choose_the_first_board() -> None:
         headings.append(round(math.degrees(h), 6) % 360.0)
     beat = round(math.degrees(angles.beat_rad), 6)
     assert headings == [beat, round(360.0 - beat, 6), beat]
+
+
+def test_waypoint_guidance_steers_for_the_circle_edge_and_then_the_next_mark() -> None:
+    """A boat 30 m south of the first mark, the wind from the east: the point steered for
+    (the reference's ``x_d``, ``y_d``) lies on the circle of ``rounding_share`` x the radius,
+    on the side of the boat and of the second mark (to the west). Inside the circle at a
+    1 s sample the mark counts as reached and the second one is steered for."""
+    from sailnmpc.core.state import N_SIM_STATE, S
+    from sailnmpc.core.types import WindSample
+    from sailnmpc.guidance.waypoints import WaypointGuidance
+
+    marks = [Mark(0.0, 0.0, 5.0), Mark(0.0, -30.0, 5.0)]
+    g = WaypointGuidance(marks, _polar(), Limits().no_go_half_rad)
+    wind = WindSample(12.0, math.pi / 2)
+    state = np.zeros(N_SIM_STATE)
+    state[S.X], state[S.U] = -30.0, 1.0
+    ref = g(0.0, state, wind)
+    share = WaypointSettings().rounding_share
+    assert abs(math.hypot(ref.x_d_m, ref.y_d_m) - share * 5.0) < 1e-9
+    assert ref.x_d_m < 0.0 and ref.y_d_m <= 0.0  # the near side, leaning to the next mark
+    state[S.X], state[S.Y] = -4.0, 0.0  # within the radius at t = 1 s
+    ref = g(1.0, state, wind)
+    assert g.arrivals_s == [1.0]
+    assert abs(math.hypot(ref.x_d_m, ref.y_d_m + 30.0) - share * 5.0) < 1e-9
