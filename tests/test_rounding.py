@@ -128,24 +128,3 @@ def test_waypoint_guidance_steers_for_the_circle_edge_and_then_the_next_mark() -
     ref = g(1.0, state, wind)
     assert g.arrivals_s == [1.0]
     assert abs(math.hypot(ref.x_d_m, ref.y_d_m + 30.0) - share * 5.0) < 1e-9
-
-
-def test_a_luff_is_asked_for_a_step_at_a_time_but_tacks_and_bear_aways_are_not() -> None:
-    """Wind from north. Running at 200 deg, a close-hauled course of 310 deg (luffing up on
-    the same side, 110 deg to the right) is asked for 45 deg ahead of the heading; a bear
-    away (310 -> 200), a tack (50 -> 310) and a small luff are passed as they are; the limit
-    mirrors with the wind's side."""
-    from sailnmpc.guidance.rounding import limit_luff
-
-    step = math.radians(45.0)
-
-    def deg(heading: float, psi: float) -> float:
-        out = limit_luff(math.radians(heading), math.radians(psi), 0.0, step)
-        return round(math.degrees(out) % 360.0, 9)
-
-    assert deg(310.0, 200.0) == 245.0
-    assert deg(50.0, 160.0) == 115.0  # the mirror image
-    assert deg(200.0, 310.0) == 200.0
-    assert deg(310.0, 50.0) == 310.0
-    assert deg(310.0, 290.0) == 310.0
-    assert limit_luff(1.0, 2.5, 0.0, 0.0) == 1.0

@@ -15,7 +15,6 @@ import math
 
 import numpy as np
 
-from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.mission import Mark
 from sailnmpc.guidance.feasible import best_made_good
 from sailnmpc.model.polar import Polar
@@ -73,19 +72,3 @@ def rounding_point(
         cost = cost + stretch(pn, pe, after[0], after[1])
     k = int(np.argmin(cost))
     return float(pn[k]), float(pe[k])
-
-
-def limit_luff(heading_rad: float, psi_rad: float, wind_from_rad: float, step_rad: float) -> float:
-    """The commanded ``heading_rad`` (rad) held at most ``step_rad`` ahead of the measured
-    heading ``psi_rad`` while it luffs the boat up (closer to the wind ``wind_from_rad`` on
-    the same side, no tack): the controller then trims for the course it is on, not for one
-    up to 150 deg ahead (it sheeted in on a run and stalled). ``step_rad <= 0``: no limit."""
-    if step_rad <= 0.0:
-        return heading_rad
-    a_cmd = wrap_angle(heading_rad - wind_from_rad)
-    a_now = wrap_angle(psi_rad - wind_from_rad)
-    err = wrap_angle(heading_rad - psi_rad)
-    luffing = a_cmd * a_now > 0.0 and abs(a_cmd) < abs(a_now)
-    if not luffing or abs(err) <= step_rad:
-        return heading_rad
-    return wrap_angle(psi_rad + math.copysign(step_rad, err))

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,7 +34,7 @@ from sailnmpc.core.settings import setting
 from sailnmpc.core.state import S
 from sailnmpc.core.types import CurrentSample, Reference, WindSample
 from sailnmpc.guidance.laylines import Board, Leg, SailingAngles, sailing_angles, steer
-from sailnmpc.guidance.rounding import MadeGood, limit_luff, rounding_point
+from sailnmpc.guidance.rounding import MadeGood, rounding_point
 from sailnmpc.model.polar import Polar
 
 
@@ -78,10 +78,6 @@ class WaypointSettings:
         heading as the boat turns, instead of stepping to the new course's (a luff from a
         run onto a beat asked at once for half the speed: the NMPC depowered first and
         turned late, or stalled head to wind).
-    luff_step_rad : while the waypoint course luffs the boat up (the commanded heading closer
-        to the (filtered) wind on the same side), the heading asked for is at most this far
-        ahead of the measured one (rad; 0: no limit;
-        :func:`~sailnmpc.guidance.rounding.limit_luff`).
     """
 
     overshoot_rad: float = setting(math.radians(5.0), ge=0.0)
@@ -98,7 +94,6 @@ class WaypointSettings:
     rounding_share: float = setting(0.5, ge=0.0, lt=1.0)
     plan_exit: bool = setting(True)
     speed_at_heading: bool = setting(True)
-    luff_step_rad: float = setting(0.0, ge=0.0, le=math.pi)
 
 
 class WindFilter:
@@ -345,10 +340,6 @@ class WaypointGuidance:
             exit_bearing_rad=exit_bearing,
             speed_at_measured=self.settings.speed_at_heading,
         )
-        if self.settings.luff_step_rad > 0.0:
-            w = self.steering.wind(t, wind)
-            psi_d = limit_luff(ref.psi_rad, psi, w.from_rad, self.settings.luff_step_rad)
-            ref = replace(ref, psi_rad=psi_d)
         self._last = ref
         return ref
 
