@@ -21,7 +21,7 @@ from sailnmpc.analysis.cli_extra import (
     add_format_argument,
     add_report_parser,
 )
-from sailnmpc.analysis.score_cli import add_score_parser
+from sailnmpc.analysis.score_cli import add_score_parser, coordinate_values
 from sailnmpc.campaign.cli import add_sweep_parser
 from sailnmpc.scenarios.schema import ScenarioError
 from sailnmpc.sim.outputs import (
@@ -311,7 +311,7 @@ def _silence_stdout() -> None:
 
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(coordinate_values(sys.argv[1:] if argv is None else argv))
     if getattr(args, "out", None) is not None and not args.out.strip():
         print("sailnmpc: error: --out: expected a path (got an empty string)", file=sys.stderr)
         return 2

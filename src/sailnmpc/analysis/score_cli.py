@@ -5,7 +5,10 @@
 
 or, instead of ``--mark`` / ``--centre``, ``--scenario NAME_OR_FILE``: the marks or station of
 its ``[mission]`` (else its ``[reference]``), placed by its ``[geography]``. Errors are
-:class:`~sailnmpc.scenarios.schema.ScenarioError` (one line, exit code 2).
+:class:`~sailnmpc.scenarios.schema.ScenarioError` (one line, exit code 2). A southern or
+western coordinate may follow its option as a separate word (``--mark -29.5,10``):
+:func:`coordinate_values` joins it to the option before argparse, which would otherwise read
+the leading ``-`` as the start of another option.
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +30,26 @@ Fleet race: the marks in order; a mark is reached at the first sample within its
 (5 m, WRSC 2019); the time runs from the first mark to the last. Station keeping: the
 window (300 s) starts at the first sample within the radius (20 m) of the centre; Pc, the
 window's mean position, must lie within the radius; the score is the radius around Pc
-holding 95 % of the window's samples. A negative coordinate needs `=`: --mark=-33.8,151.2.
+holding 95 % of the window's samples. Southern and western coordinates are negative:
+--mark -33.8,151.2 (or --mark=-33.8,151.2).
 """
+
+
+def coordinate_values(argv: Sequence[str]) -> list[str]:
+    """``argv`` with each ``--mark`` / ``--centre`` of the ``score`` command followed by a
+    word that starts with ``-`` and a digit or a point (``-29.5,10``) joined into one word
+    (``--mark=-29.5,10``); no option of the command line starts so, and argparse would take
+    the word for an option (it knows only plain negative numbers)."""
+    words = list(argv)
+    if "score" not in words:
+        return words
+    out = words[: words.index("score") + 1]
+    for word in words[len(out) :]:
+        if out[-1] in ("--mark", "--centre") and re.match(r"-[0-9.]", word):
+            out[-1] = f"{out[-1]}={word}"
+        else:
+            out.append(word)
+    return out
 
 
 def add_score_parser(subparsers: Any) -> argparse.ArgumentParser:
