@@ -293,17 +293,8 @@ class StationKeeping:
             self._hove = False
         elif not self._hove and d <= st.stop_radius_m:
             self._hove = self._stopped = True
-        if self._hove:  # stopped close-hauled on the tack it is on, sail eased
-            rel = wrap_angle(psi - w.from_rad)
-            side = 1 if rel >= 0.0 else -1
-            heading = wrap_angle(w.from_rad + side * self.steering.angles.beat_rad)
-            ahead = (self._hold[0] - x) * math.cos(heading) + (self._hold[1] - y) * math.sin(
-                heading
-            )
-            creep = min(max(st.approach_gain_per_s * ahead, 0.0), st.creep_speed_mps)
-            return Reference(
-                creep, heading, self._hold[0], self._hold[1], mode=int(Leg.HOVE), tack=side
-            )
+        if self._hove:
+            return self._hove_to(state, w.from_rad)
         speed = min(st.approach_gain_per_s * d, self.steering.cap_mps)
         target = self._hold
         bearing = math.atan2(target[1] - y, target[0] - x)
@@ -314,3 +305,19 @@ class StationKeeping:
             target = (target[0] + r * math.cos(down), target[1] + r * math.sin(down))
         ref = self.steering.toward(t, state, wind, target, st.stop_radius_m)
         return dataclasses.replace(ref, u_mps=min(ref.u_mps, speed))
+
+    def _hove_to(self, state: np.ndarray, wind_from_rad: float) -> Reference:
+        """Hove to head to wind, the wing feathered: psi_d is the wind's direction (rad) and
+        u_d is ``approach_gain_per_s`` times how far the hold point lies to windward, between
+        0 and ``creep_speed_mps`` (m/s)."""
+        st = self.settings
+        assert self._hold is not None
+        x, y, psi = float(state[S.X]), float(state[S.Y]), float(state[S.PSI])
+        side = 1 if wrap_angle(psi - wind_from_rad) >= 0.0 else -1
+        gap = (self._hold[0] - x) * math.cos(wind_from_rad) + (self._hold[1] - y) * math.sin(
+            wind_from_rad
+        )  # how far the hold point lies to windward (m)
+        creep = min(max(st.approach_gain_per_s * gap, 0.0), st.creep_speed_mps)
+        return Reference(
+            creep, wind_from_rad, self._hold[0], self._hold[1], mode=int(Leg.HOVE), tack=side
+        )
