@@ -182,7 +182,7 @@ task = "station-keeping"
 def test_station_is_held_by_heaving_to() -> None:
     """40 m downwind of the centre: the boat stays outside the circle until its final run,
     stops near the hold point (``hold_from_centre_m`` from the centre) and stays there for the
-    minute (scored by the WRSC rules over that window)."""
+    minute (scored by the WRSC rules over that window), hove to head to wind."""
     import tomllib
 
     scen = parse_scenario(tomllib.loads(_STATION))
@@ -200,6 +200,13 @@ def test_station_is_held_by_heaving_to() -> None:
     assert np.abs(result["u_mps"][tail]).max() < 1.0  # stopped, not sailing round
     assert np.hypot(result["x_m"][tail] - hold_n, result["y_m"][tail] - hold_e).max() < 6.0
     assert score["radius_m"] < 6.0
+    # hove to head to wind: psi_d is the (filtered) wind direction, u_d never above the creep
+    psi_ref = result["psi_ref_rad"][hove]
+    off_wind = np.angle(np.exp(1j * (psi_ref - result["wind_from_rad"][hove])))
+    assert np.degrees(np.abs(off_wind)).max() < 10.0
+    assert result["u_ref_mps"][hove].max() <= st.creep_speed_mps + 1e-12
+    # upright after the start (the way round the circle at most approach_speed_mps)
+    assert np.degrees(np.abs(result["phi_rad"][result.t_s >= 15.0])).max() <= 25.0
 
 
 @pytest.mark.parametrize(

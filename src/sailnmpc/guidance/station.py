@@ -63,6 +63,9 @@ class StationSettings:
         it sails round the circle to the run's start, ``approach_margin_m`` outside it on the
         close-hauled line (``run_off_rad`` freer than the best windward board) that ends at
         the hold point, and enters the circle only on that line, slowing down.
+    approach_speed_mps : the speed asked for on the way round the circle to the final run's
+        start is at most this (m/s): a boat running at the polar's speed heels past 25 deg
+        when it gybes onto the run.
     run_off_rad : the final run is this much further off the wind than the best windward
         board (rad), so that it is sailable in the wind's shifts and the boat heaves to on it
         without a turn.
@@ -94,6 +97,7 @@ class StationSettings:
     pattern: LoiterPattern = LoiterPattern.HEAVE_TO
     approach_sector_rad: float = setting(math.radians(90.0), ge=0.0, le=math.pi)
     approach_margin_m: float = setting(12.0, ge=0.0)
+    approach_speed_mps: float = setting(1.5, gt=0.0)
     run_off_rad: float = setting(math.radians(10.0), ge=0.0, lt=math.pi / 2)
     run_capture_m: float = setting(6.0, gt=0.0)
     run_lookahead_m: float = setting(15.0, gt=0.0)
@@ -203,7 +207,10 @@ class StationKeeping:
                 self.settings.run_capture_m
             ):  # outside the circle: round it to the final run's start, at speed
                 target = self._approach_target(x, y, start)
-                return self.steering.toward(t, state, wind, target, self.settings.run_capture_m)
+                ref = self.steering.toward(t, state, wind, target, self.settings.run_capture_m)
+                return dataclasses.replace(
+                    ref, u_mps=min(ref.u_mps, self.settings.approach_speed_mps)
+                )
             self._hold, self._run = hold, run
         return self._keep(t, state, wind, x, y, psi)
 
