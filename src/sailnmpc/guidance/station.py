@@ -2,18 +2,27 @@
 then optionally leave (issue 16).
 
 The boat cannot stop. :class:`StationKeeping` (a :class:`~sailnmpc.core.types.ReferenceSource`)
-sails for the centre with the waypoint steering (:class:`~sailnmpc.guidance.waypoints.
-PointSteering`: boards and laylines when the centre is upwind or dead downwind) at the polar's
-speed until it is within ``slow_radius_m`` of it, and then loiters at ``loiter_speed_mps``:
+sails round the circle (at most ``approach_speed_mps``) to the start of its final run, a
+close-hauled line through the centre, and on it for the hold point ``hold_from_centre_m``
+before the centre, slowing down (:class:`~sailnmpc.guidance.waypoints.PointSteering` steers).
+There it stops, ``pattern = "heave-to"`` (the default):
 
-* ``pattern = "reach"``: back and forth on a beam reach through the centre, steering for the
-  point ``loiter_half_m`` across the wind on one side, then on the other once within
-  ``loiter_switch_m`` of it (or past it along the wind's normal);
-* ``pattern = "pursuit"``: always for the centre itself (the boat overshoots and comes back,
-  a figure of eight whose size the turning circle sets).
+it heads into the wind with the wing feathered (psi_d = the wind's direction, u_d = 0): the
+flat-plate wing (spec 2.2) then pushes only as much as it lags the wind's shifts, and the
+rudder, which cannot steer a boat without way on, is not asked to.
+
+A water current is not modelled: hove to, the boat drifts with it. Stemming it (sailing
+through the water against it at its speed) needs a slow heading with the apparent wind
+forward of the beam; across or with the wind the wing, eased at most 90 deg (Table 1),
+drives the boat at about 1 m/s (measured: 0.2 m/s towards 90 deg, wind from 0).
+
+The loiter patterns measured against it: ``pattern = "reach"``, back and forth on a beam
+reach through the centre, steering for the point ``loiter_half_m`` across the wind on one
+side, then on the other once within ``loiter_switch_m`` of it; ``pattern = "pursuit"``,
+always for the centre itself (a figure of eight whose size the turning circle sets).
 
 The hold starts at the first sample within the station's radius and lasts its duration;
-then the boat sails for the ``leave`` mark if there is one (else it goes on loitering).
+then the boat sails for the ``leave`` mark if there is one (else it goes on holding).
 :attr:`StationKeeping.entered_s` records when the hold started.
 """
 
@@ -81,11 +90,13 @@ class StationSettings:
         heaves to and holds where the run ended.
     approach_gain_per_s : towards the hold point the speed asked for is this gain times the
         distance left (1/s), at most the polar's.
-    stop_radius_m : heave-to: within this distance of the hold point the boat stops, sail eased
-        and close-hauled on the tack it is on (u_d = 0).
+    stop_radius_m : heave-to: within this distance of the hold point the boat stops: it
+        heads into the wind with the wing feathered (psi_d = the wind's direction, u_d = 0).
     creep_speed_mps : heave-to: while hove to, the speed asked for is ``approach_gain_per_s``
-        times how far the hold point lies ahead along the heading, between 0 and this (m/s):
-        the boat creeps back up to it instead of drifting out to ``drift_radius_m``.
+        times how far the hold point lies to windward, between 0 and this (m/s). 0 (the
+        default) turns the creep off: asked for way on while head to wind, the NMPC bears
+        away for it, and the boat then sags further than it crept (wrsc-station-keeping,
+        wind seed 1, 8 directions: 95 % radius median 4.05 m with 0.3 m/s, 3.80 m with 0).
     drift_radius_m : heave-to: beyond this distance it sails back to the hold point (m).
     loiter_half_m : reach pattern: half its length across the wind (m).
     loiter_switch_m : reach pattern: it turns for the other end within this distance of the
@@ -104,7 +115,7 @@ class StationSettings:
     hold_from_centre_m: float = setting(10.0, ge=0.0)
     approach_gain_per_s: float = setting(0.15, gt=0.0)
     stop_radius_m: float = setting(2.0, gt=0.0)
-    creep_speed_mps: float = setting(0.3, ge=0.0)
+    creep_speed_mps: float = setting(0.0, ge=0.0)
     drift_radius_m: float = setting(10.0, gt=0.0)
     loiter_half_m: float = setting(3.0, gt=0.0)
     loiter_switch_m: float = setting(1.5, gt=0.0)
@@ -188,7 +199,7 @@ class StationKeeping:
         self, t: float, state: np.ndarray, wind: WindSample, current: CurrentSample | None = None
     ) -> Reference:
         """The reference for the sample starting at ``t`` (s); a water current is not
-        modelled by this guidance (it steers for the mark from where the boat is)."""
+        modelled by this guidance (module docstring)."""
         x, y, psi = float(state[S.X]), float(state[S.Y]), float(state[S.PSI])
         c = self.station
         dist = math.hypot(x - c.north_m, y - c.east_m)
