@@ -90,11 +90,13 @@ def station(rows: list[dict[str, str]]) -> list[str]:
 def spread(rows: list[dict[str, str]], runs: Path) -> list[str]:
     """Markdown rows: over the runs, the range of the distance (m) of the window's 1 s samples
     from Pc and of the bow's angle off the wind (deg) at times through the window, then the
-    median 95 % radius of the window without its first 20 s."""
+    median 95 % radius of the window without its first 20 s and the largest |roll| after the
+    run's first 15 s (deg)."""
     times = (0, 15, 30, 45, 90, 150, 210, 270, 299)
     dist: list[list[float]] = []
     off: list[list[float]] = []
     late: list[float] = []
+    roll: list[float] = []
     for r in rows:
         a = np.genfromtxt(runs / r["run_id"] / "timeseries.csv", delimiter=",", names=True)
         t0 = float(r["score.entered_s"])
@@ -102,6 +104,7 @@ def spread(rows: list[dict[str, str]], runs: Path) -> list[str]:
         n, e = a["x_m"][idx], a["y_m"][idx]
         d = np.hypot(n - n.mean(), e - e.mean())
         rel = np.angle(np.exp(1j * (a["psi_rad"][idx] - a["wind_from_rad"][idx])))
+        roll.append(float(np.degrees(np.abs(a["phi_rad"][a["t_s"] >= 15.0]).max())))
         dist.append([float(d[k]) for k in times])
         off.append([abs(float(np.degrees(rel[k]))) for k in times])
         n20, e20 = n[20:], e[20:]
@@ -118,6 +121,7 @@ def spread(rows: list[dict[str, str]], runs: Path) -> list[str]:
     lines.append(
         f"95 % radius without the window's first 20 s: median {statistics.median(late):.2f} m"
     )
+    lines.append(f"max |roll| after the first 15 s: {max(roll):.2f} deg")
     return lines
 
 
