@@ -13,8 +13,8 @@ rudder, which cannot steer a boat without way on, is not asked to.
 
 A water current is not modelled: hove to, the boat drifts with it. Stemming it (sailing
 through the water against it at its speed) needs a slow heading with the apparent wind
-forward of the beam; across or with the wind the wing, eased at most 90 deg (Table 1),
-drives the boat at about 1 m/s (measured: 0.2 m/s towards 90 deg, wind from 0).
+forward of the beam; with the apparent wind abaft it the wing, eased at most 90 deg
+(Table 1), still drives the boat (README, station keeping).
 
 The loiter patterns measured against it: ``pattern = "reach"``, back and forth on a beam
 reach through the centre, steering for the point ``loiter_half_m`` across the wind on one
@@ -95,8 +95,9 @@ class StationSettings:
     creep_speed_mps : heave-to: while hove to, the speed asked for is ``approach_gain_per_s``
         times how far the hold point lies to windward, between 0 and this (m/s). 0 (the
         default) turns the creep off: asked for way on while head to wind, the NMPC bears
-        away for it, and the boat then sags further than it crept (wrsc-station-keeping,
-        wind seed 1, 8 directions: 95 % radius median 4.05 m with 0.3 m/s, 3.80 m with 0).
+        away for it, and the boat then sags further than it crept (the wrsc-station-keeping
+        campaign, 8 directions x 4 seeds: 95 % radius median 4.14 m with 0.3 m/s, 3.92 m
+        with 0).
     drift_radius_m : heave-to: beyond this distance it sails back to the hold point (m).
     loiter_half_m : reach pattern: half its length across the wind (m).
     loiter_switch_m : reach pattern: it turns for the other end within this distance of the
