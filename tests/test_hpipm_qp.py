@@ -11,7 +11,13 @@ import pytest
 
 from sailnmpc.control.nmpc.conic_qp import ConicQp
 from sailnmpc.control.nmpc.hpipm_qp import HpipmQp
-from sailnmpc.control.nmpc.options import Fallback, HpipmMode, HpipmOptions, RtiOptions
+from sailnmpc.control.nmpc.options import (
+    Convexification,
+    Fallback,
+    HpipmMode,
+    HpipmOptions,
+    RtiOptions,
+)
 from sailnmpc.control.nmpc.problem import X0, Param
 from sailnmpc.control.nmpc.rti import RtiSolver
 from sailnmpc.control.nmpc.solvers import IpoptSolver
@@ -196,7 +202,7 @@ def test_stage_blocks_clip_eigenvalues():
         buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
         buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
     before = buf.copy()
-    blocks = StageBlocks(offsets, n_u, n_x, margin=0.1)
+    blocks = StageBlocks(offsets, n_u, n_x, margin=0.1, method=Convexification.EIGEN_CLIP)
     assert blocks.clip(buf) == 2
     r0 = slice(offsets["R"][0], offsets["R"][0] + 4)
     assert np.array_equal(buf[r0], before[r0])
@@ -214,11 +220,61 @@ def test_stage_blocks_clip_eigenvalues():
     assert np.allclose(again, buf, atol=1e-12)
 
 
+@pytest.mark.parametrize("compiled", [True, False])
+def test_stage_blocks_modified_cholesky(compiled):
+    """Modified Cholesky (Gill, Murray, Wright): [[1, 2], [2, 1]] (eigenvalues 3, -1) becomes
+    [[2 sqrt(3), 2], [2, 2 / sqrt(3) + c]] with c = 1 - 4 / (2 sqrt(3)) < 0 flipped to |c|
+    (beta^2 = 2 / sqrt(3)); a random indefinite block changes by a non-negative diagonal
+    only, into a positive-definite one; a positive-definite block is left unchanged."""
+    from sailnmpc.control.nmpc.convexify import StageBlocks
+
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(6, 6))
+    blocks_in = [np.array([[1.0, 2.0], [2.0, 1.0]]), a + a.T, a @ a.T + np.eye(6)]
+    n_u, n_x = [0, 2, 2], [2, 4, 4]
+    offsets, pos = {"R": [], "S": [], "Q": []}, 0
+    for nu, nx in zip(n_u, n_x, strict=True):
+        for name, size in (("R", nu * nu), ("S", nu * nx), ("Q", nx * nx)):
+            offsets[name].append(pos)
+            pos += size
+    buf = np.zeros(pos)
+
+    def block(b: np.ndarray, k: int) -> np.ndarray:
+        nu, nx = n_u[k], n_x[k]
+        h = np.zeros((nu + nx, nu + nx))
+        h[:nu, :nu] = b[offsets["R"][k] : offsets["R"][k] + nu * nu].reshape(nu, nu, order="F")
+        h[:nu, nu:] = b[offsets["S"][k] : offsets["S"][k] + nu * nx].reshape(nu, nx, order="F")
+        h[nu:, :nu] = h[:nu, nu:].T
+        h[nu:, nu:] = b[offsets["Q"][k] : offsets["Q"][k] + nx * nx].reshape(nx, nx, order="F")
+        return h
+
+    for k, h in enumerate(blocks_in):
+        nu, nx = n_u[k], n_x[k]
+        buf[offsets["R"][k] : offsets["R"][k] + nu * nu] = h[:nu, :nu].ravel(order="F")
+        buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
+        buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
+    method = Convexification.MODIFIED_CHOLESKY
+    blocks = StageBlocks(offsets, n_u, n_x, 1e-6, compiled, method=method)
+    if compiled and not blocks.is_compiled:
+        pytest.skip("no C compiler")
+    got = buf.copy()
+    assert blocks.clip(got) == 2
+    r3 = math.sqrt(3.0)
+    c = 1.0 - 4.0 / (2.0 * r3)
+    assert np.allclose(block(got, 0), [[2.0 * r3, 2.0], [2.0, 2.0 / r3 + abs(c)]], atol=1e-14)
+    e = block(got, 1) - blocks_in[1]
+    assert np.allclose(e, np.diag(np.diag(e)), atol=1e-12) and np.all(np.diag(e) >= -1e-12)
+    assert np.linalg.eigvalsh(block(got, 1))[0] > 0.0
+    assert np.array_equal(block(got, 2), block(buf, 2))
+
+
+@pytest.mark.parametrize("method", ["eigen-clip", "modified-cholesky"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_compiled_stage_clip_matches_numpy(seed):
-    """The compiled clipping (Cholesky skip, eigenvalues + inverse iteration) gives the
-    matrices of the batched NumPy eigen-decomposition: random indefinite, convex and
-    decoupled-input blocks, and a block with a repeated negative eigenvalue (a cluster)."""
+def test_compiled_stage_clip_matches_numpy(seed, method):
+    """The compiled convexification (Cholesky skip; eigenvalues + inverse iteration, or the
+    pivoted modified Cholesky) gives the matrices of the batched NumPy one: random
+    indefinite, convex and decoupled-input blocks, and a block with a repeated negative
+    eigenvalue (a cluster)."""
     from sailnmpc.control.nmpc.convexify import StageBlocks
 
     rng = np.random.default_rng(seed)
@@ -241,7 +297,8 @@ def test_compiled_stage_clip_matches_numpy(seed):
         buf[offsets["R"][k] : offsets["R"][k] + nu * nu] = h[:nu, :nu].ravel(order="F")
         buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
         buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
-    fast, ref = StageBlocks(offsets, n_u, n_x, 1e-6), StageBlocks(offsets, n_u, n_x, 1e-6, False)
+    fast = StageBlocks(offsets, n_u, n_x, 1e-6, method=method)
+    ref = StageBlocks(offsets, n_u, n_x, 1e-6, False, method=method)
     if not fast.is_compiled:
         pytest.skip("no C compiler")
     got, want = buf.copy(), buf.copy()

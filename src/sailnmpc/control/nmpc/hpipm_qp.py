@@ -44,7 +44,7 @@ import numpy as np
 from sailnmpc.codegen import BufferedFunction, compiled
 from sailnmpc.control.nmpc.convexify import StageBlocks
 from sailnmpc.control.nmpc.hpipm_layout import DIM_NAMES, QP_FIELDS, SOL_FIELDS, Buf, qp_data
-from sailnmpc.control.nmpc.options import HpipmOptions
+from sailnmpc.control.nmpc.options import Convexification, HpipmOptions, RtiOptions
 from sailnmpc.control.nmpc.transcription import Transcription
 from sailnmpc.core.state import N_CTRL_STATE
 
@@ -118,10 +118,13 @@ class HpipmQp:
         time, cold (``mu0``).
     exact_hessian : bool
         Add the constraint curvature ``sum_i lam_i d2 g_i`` to the Gauss-Newton stage blocks
-        (the exact Hessian of the Lagrangian, multipliers passed to :meth:`step`), clipped
-        stage by stage to positive definite (:class:`~.convexify.StageBlocks`, margin
-        ``eps``). Sets ``comp_dual_sol_eq`` (unless given) so that the dynamics multipliers
+        (the exact Hessian of the Lagrangian, multipliers passed to :meth:`step`), made
+        positive definite stage by stage (:class:`~.convexify.StageBlocks`, margin ``eps``).
+        Sets ``comp_dual_sol_eq`` (unless given) so that the dynamics multipliers
         are computed.
+    convexification : Convexification, optional
+        How (modified Cholesky or eigenvalue clipping); None: the default of
+        :class:`~.options.RtiOptions`.
 
     Attributes
     ----------
@@ -137,6 +140,7 @@ class HpipmQp:
         codegen: bool = True,
         options: HpipmOptions | None = None,
         exact_hessian: bool = False,
+        convexification: Convexification | None = None,
     ) -> None:
         opt = HpipmOptions() if options is None else options
         self.ubw = np.asarray(ubw, dtype=float).copy()
@@ -146,7 +150,13 @@ class HpipmQp:
         self._keep: list[object] = []  # the memory HPIPM points into, kept alive
         self.clipped = 0  # stages whose block the last step clipped
         self._blocks = (
-            StageBlocks(lay.off, lay.dims["nu"], lay.dims["nx"], margin=max(eps, 1e-9))
+            StageBlocks(
+                lay.off,
+                lay.dims["nu"],
+                lay.dims["nx"],
+                max(eps, 1e-9),
+                method=convexification or RtiOptions().convexification,
+            )
             if exact_hessian
             else None
         )

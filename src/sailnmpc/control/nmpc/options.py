@@ -33,6 +33,16 @@ class Hessian(StrEnum):
     EXACT = "exact"
 
 
+class Convexification(StrEnum):
+    """How the exact Hessian's indefinite stage blocks are made positive definite
+    (:mod:`~.convexify`): the modified Cholesky factorisation of Gill, Murray and Wright
+    (a diagonal shift, one pivoted factorisation per block), or eigenvalue clipping
+    ``V diag(max(lambda, margin)) V'`` (the nearest matrix, an eigen-decomposition per block)."""
+
+    MODIFIED_CHOLESKY = "modified-cholesky"
+    EIGEN_CLIP = "eigen-clip"
+
+
 class QpSolver(StrEnum):
     """QP solver of the RTI: HPIPM driven directly (:mod:`~.hpipm_qp`), HPIPM through CasADi's
     ``conic``, or another ``conic`` plugin (:mod:`~.conic_qp`; for comparison, slower)."""
@@ -157,6 +167,11 @@ class RtiOptions:
         Hessian sails as IPOPT does and needs ``qp_solver = hpipm``. Gauss-Newton stays the
         default: with the exact Hessian (as with IPOPT) paper-comb misses the paper's leg-3
         maximum (README, "Exact Hessian at real-time speed").
+    convexification : Convexification
+        How the exact Hessian's indefinite stage blocks are made positive definite (unused
+        with Gauss-Newton): the modified Cholesky factorisation (one pivoted factorisation
+        per block) or eigenvalue clipping (an eigen-decomposition per block); see
+        :mod:`~.convexify`.
     qp_solver : QpSolver
         The QP solver.
     iterations : int
@@ -187,6 +202,7 @@ class RtiOptions:
     """
 
     hessian: Hessian = setting(Hessian.GAUSS_NEWTON)
+    convexification: Convexification = setting(Convexification.MODIFIED_CHOLESKY)
     qp_solver: QpSolver = setting(QpSolver.HPIPM)
     iterations: int = setting(1, ge=1, le=20)
     cold_iterations: int = setting(10, ge=1)
@@ -201,7 +217,9 @@ class RtiOptions:
     codegen: bool = setting(True)
 
     def __post_init__(self) -> None:
-        for name, kind in (("hessian", Hessian), ("qp_solver", QpSolver), ("fallback", Fallback)):
+        kinds: dict[str, type[StrEnum]] = {"hessian": Hessian, "fallback": Fallback}
+        kinds.update(convexification=Convexification, qp_solver=QpSolver)
+        for name, kind in kinds.items():
             object.__setattr__(self, name, kind(getattr(self, name)))
         if self.hessian is Hessian.EXACT and self.qp_solver is not QpSolver.HPIPM:
             raise ValueError("hessian = 'exact' needs qp_solver = 'hpipm'")

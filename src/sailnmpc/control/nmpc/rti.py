@@ -68,10 +68,10 @@ class RtiSolver:
         ``QPFAIL`` at once, so the controller moves straight on to the soft retry.
         ``ipopt-always`` uses IPOPT also for the primary problem, ``none`` never. The exact
         Hessian adds the constraint curvature ``sum_i lam_i d2 g_i`` at the multipliers of
-        the warm start (then of the last QP), eigenvalue-clipped stage by stage
-        (:class:`~.convexify.StageBlocks`); where the optimum is the thrust maximum
-        (close-hauled, paper-comb leg 2) Gauss-Newton iterates cycle while exact-Hessian SQP
-        reaches IPOPT's solution (``benchmarks/hessian_check.py``).
+        the warm start (then of the last QP), made positive definite stage by stage
+        (:class:`~.convexify.StageBlocks`, ``rti.convexification``); where the optimum is
+        the thrust maximum (close-hauled, paper-comb leg 2) Gauss-Newton iterates cycle
+        while exact-Hessian SQP reaches IPOPT's solution (``benchmarks/hessian_check.py``).
     hpipm : HpipmOptions
         The interior-point options of the direct HPIPM driver (:class:`~.hpipm_qp.HpipmQp`).
     ipopt : IpoptOptions
@@ -244,6 +244,6 @@ def _make_qp(
     ``stats`` and ``ubw`` (see ``RtiOptions.qp_solver``)."""
     eps, exact = rti.regularization, rti.hessian is Hessian.EXACT
     if rti.qp_solver is QpSolver.HPIPM:
-        return HpipmQp(tr, ubw, eps, rti.codegen, hpipm, exact_hessian=exact)
+        return HpipmQp(tr, ubw, eps, rti.codegen, hpipm, exact, rti.convexification)
     plugin = "hpipm" if rti.qp_solver is QpSolver.CONIC_HPIPM else rti.qp_solver.value
     return ConicQp(tr, ubw, plugin, eps, rti.codegen)

@@ -1,17 +1,21 @@
-/* Eigenvalue clipping of the exact-Hessian stage blocks, in place (see convexify.py).
+/* Convexification of the exact-Hessian stage blocks, in place (see convexify.py).
  *
  * For each stage k, the dense symmetric block H_k (m x m, gathered from buf through
- * src[k*m*m + i*m + j], -1 = padding) is replaced by V diag(max(lambda, margin)) V'.
- * Steps per stage:
+ * src[k*m*m + i*m + j], -1 = padding) is made positive definite. Common steps per stage:
  *   1. rows with no off-diagonal entry are eigenvectors: their diagonal is clipped directly;
  *   2. the remaining (coupled) sub-block is tested by a Cholesky factorisation of
  *      H - margin I: positive definite -> left unchanged;
- *   3. otherwise its eigenvalues (Householder tridiagonalisation + implicit QL without
- *      eigenvectors, the tred2 / tql2 pair of EISPACK as written in the public-domain JAMA
- *      library), the eigenvectors of those below margin only (inverse iteration on the
- *      dense block, orthogonalised within a cluster) and the low-rank update
+ *   3. otherwise, with method 0 (eigenvalue clipping), H -> V diag(max(lambda, margin)) V':
+ *      its eigenvalues (Householder tridiagonalisation + implicit QL without eigenvectors,
+ *      the tred2 / tql2 pair of EISPACK as written in the public-domain JAMA library), the
+ *      eigenvectors of those below margin only (inverse iteration on the dense block,
+ *      orthogonalised within a cluster) and the low-rank update
  *      H += sum_{lambda_i < margin} (margin - lambda_i) v_i v_i' (lambda_i: Rayleigh
- *      quotient), which is V diag(max(lambda, margin)) V'.
+ *      quotient), which is V diag(max(lambda, margin)) V';
+ *      with method 1 (modified Cholesky), H -> H + E = P' L D L' P, the factorisation of
+ *      Gill, Murray and Wright (1981, "Practical Optimization", 4.4.2.2; Nocedal and Wright,
+ *      "Numerical Optimization", 3.4) with symmetric pivoting on the largest remaining
+ *      diagonal: d_j = max(|c_jj|, theta_j^2 / beta^2, margin), E diagonal and >= 0.
  * Returns the number of stages changed; a non-finite block stops everything (returns -1)
  * before any entry was written.
  */
@@ -210,8 +214,97 @@ static void eigenvector(int n, const double *a, double mu, const double *q, int 
     }
 }
 
-int sailnmpc_stage_clip(double *buf, const int *src, int stages, int m, double margin) {
-    if (m > MAXN || m < 1) return -2;
+/* a (n x n, row-major) -> V diag(max(lambda, margin)) V' (step 3, method 0); 0 when an
+ * eigenvalue iteration did not converge. */
+static int eigen_clip(int n, double *a, double margin) {
+    double v[MAXN * MAXN], d[MAXN], e[MAXN], q[MAXN * MAXN], lam[MAXN];
+    for (int t = 0; t < n * n; ++t) v[t] = a[t];
+    tridiagonal(n, v, d, e);
+    if (!ql_values(n, d, e)) return 0;
+    int nq = 0;
+    for (int r = 0; r < n; ++r) {
+        if (!(d[r] < margin)) continue;
+        double *x = q + nq * n, rq = 0.0;
+        eigenvector(n, a, d[r], q, nq, x);
+        for (int i = 0; i < n; ++i) /* Rayleigh quotient x' a x */
+            for (int j = 0; j < n; ++j) rq += x[i] * a[i * n + j] * x[j];
+        lam[nq++] = rq;
+    }
+    for (int r = 0; r < nq; ++r) {
+        const double *x = q + r * n;
+        double c = margin - lam[r];
+        if (!(c > 0.0)) continue;
+        for (int i = 0; i < n; ++i)
+            for (int j = 0; j <= i; ++j) a[i * n + j] += c * x[i] * x[j];
+    }
+    return 1;
+}
+
+/* Modified Cholesky (Gill, Murray and Wright) of the symmetric a (n x n, row-major),
+ * overwritten by P' L D L' P = a + E: at step j the remaining diagonal of largest modulus is
+ * pivoted to j, c_jj is the Schur-complement diagonal, theta_j the largest |c_ij| below it,
+ * d_j = max(|c_jj|, theta_j^2 / beta^2, margin) with beta^2 = max(gamma, xi / nu, eps)
+ * (gamma, xi: largest diagonal / off-diagonal modulus, nu = sqrt(n^2 - 1)); the factor L
+ * then has |l_ij| sqrt(d_j) <= beta. */
+static void modified_cholesky(int n, double *a, double margin) {
+    double c[MAXN * MAXN], l[MAXN * MAXN], d[MAXN], gamma = 0.0, xi = 0.0;
+    int perm[MAXN];
+    for (int i = 0; i < n; ++i) {
+        gamma = fmax(gamma, fabs(a[i * n + i]));
+        for (int j = 0; j < i; ++j) xi = fmax(xi, fabs(a[i * n + j]));
+    }
+    const double nu = n > 1 ? sqrt((double)n * n - 1.0) : 1.0;
+    const double beta2 = fmax(gamma, fmax(xi / nu, 2.220446049250313e-16));
+    for (int t = 0; t < n * n; ++t) {
+        c[t] = a[t];
+        l[t] = 0.0;
+    }
+    for (int i = 0; i < n; ++i) perm[i] = i;
+    for (int j = 0; j < n; ++j) {
+        int q = j;
+        for (int i = j + 1; i < n; ++i)
+            if (fabs(c[i * n + i]) > fabs(c[q * n + q])) q = i;
+        if (q != j) { /* symmetric swap of rows / columns j, q; rows of L done so far */
+            for (int k = 0; k < n; ++k) {
+                double t = c[j * n + k];
+                c[j * n + k] = c[q * n + k];
+                c[q * n + k] = t;
+            }
+            for (int k = 0; k < n; ++k) {
+                double t = c[k * n + j];
+                c[k * n + j] = c[k * n + q];
+                c[k * n + q] = t;
+            }
+            for (int k = 0; k < j; ++k) {
+                double t = l[j * n + k];
+                l[j * n + k] = l[q * n + k];
+                l[q * n + k] = t;
+            }
+            int t = perm[j];
+            perm[j] = perm[q];
+            perm[q] = t;
+        }
+        double theta = 0.0;
+        for (int i = j + 1; i < n; ++i) theta = fmax(theta, fabs(c[i * n + j]));
+        const double dj = fmax(fabs(c[j * n + j]), fmax(theta * theta / beta2, margin));
+        d[j] = dj;
+        l[j * n + j] = 1.0;
+        for (int i = j + 1; i < n; ++i) l[i * n + j] = c[i * n + j] / dj;
+        for (int i = j + 1; i < n; ++i) /* Schur complement of the remaining rows */
+            for (int k = j + 1; k < n; ++k) c[i * n + k] -= l[i * n + j] * c[k * n + j];
+    }
+    for (int i = 0; i < n; ++i) /* a[perm i, perm k] = (L D L')_ik */
+        for (int k = 0; k <= i; ++k) {
+            double s = 0.0;
+            for (int t = 0; t <= k; ++t) s += l[i * n + t] * d[t] * l[k * n + t];
+            a[perm[i] * n + perm[k]] = s;
+            a[perm[k] * n + perm[i]] = s;
+        }
+}
+
+int sailnmpc_stage_clip(double *buf, const int *src, int stages, int m, double margin,
+                        int method) {
+    if (m > MAXN || m < 1 || method < 0 || method > 1) return -2;
     for (int t = 0; t < stages * m * m; ++t)
         if (src[t] >= 0 && !isfinite(buf[src[t]])) return -1;
     int changed = 0;
@@ -231,30 +324,14 @@ int sailnmpc_stage_clip(double *buf, const int *src, int stages, int m, double m
             }
         }
         if (n > 0) {
-            double a[MAXN * MAXN], v[MAXN * MAXN], d[MAXN], e[MAXN];
+            double a[MAXN * MAXN];
             for (int i = 0; i < n; ++i)
                 for (int j = 0; j < n; ++j) a[i * n + j] = buf[s[idx[i] * m + idx[j]]];
             if (!chol_ok(n, a, margin)) {
-                for (int t = 0; t < n * n; ++t) v[t] = a[t];
-                tridiagonal(n, v, d, e);
-                if (!ql_values(n, d, e)) return -3;
-                double q[MAXN * MAXN], lam[MAXN];
-                int nq = 0;
-                for (int r = 0; r < n; ++r) {
-                    if (!(d[r] < margin)) continue;
-                    double *x = q + nq * n, rq = 0.0;
-                    eigenvector(n, a, d[r], q, nq, x);
-                    for (int i = 0; i < n; ++i) /* Rayleigh quotient x' a x */
-                        for (int j = 0; j < n; ++j) rq += x[i] * a[i * n + j] * x[j];
-                    lam[nq++] = rq;
-                }
-                for (int r = 0; r < nq; ++r) {
-                    const double *x = q + r * n;
-                    double c = margin - lam[r];
-                    if (!(c > 0.0)) continue;
-                    for (int i = 0; i < n; ++i)
-                        for (int j = 0; j <= i; ++j) a[i * n + j] += c * x[i] * x[j];
-                }
+                if (method == 1)
+                    modified_cholesky(n, a, margin);
+                else if (!eigen_clip(n, a, margin))
+                    return -3;
                 for (int i = 0; i < n; ++i) /* lower triangle written to both copies */
                     for (int j = 0; j <= i; ++j) {
                         buf[s[idx[i] * m + idx[j]]] = a[i * n + j];
