@@ -99,12 +99,20 @@ class RtiSolver:
         self._qps = {
             soft: _make_qp(tr, ub, opt, hp) for soft, ub in ((False, tr.ubw), (True, tr.ubw_soft))
         }
-        post = ca.Function("nmpc_rti_post", [tr.w, tr.p], [tr.objective, tr.g])
-        self._post = BufferedFunction(compiled(post) if opt.codegen else post)
         n, nx = tr.horizon, N_CTRL_STATE
-        self._gap_rows = (nx + (nx + N_SOFT) * np.arange(n)[:, None] + np.arange(nx)).ravel()
+        gap_rows = (nx + (nx + N_SOFT) * np.arange(n)[:, None] + np.arange(nx)).ravel()
+        gaps = tr.g[gap_rows.tolist()]
+        post = ca.Function(  # J(w), max |gap| and the first gap (F(X_0, U_0) - X_1)
+            "nmpc_rti_post", [tr.w, tr.p], [tr.objective, ca.norm_inf(gaps), gaps[:nx]]
+        )
+        self._post = BufferedFunction(compiled(post) if opt.codegen else post)
         self._tol = tol = 1e-6  # of the first-input / first-state check
-        self._u0_max, self._x1_lb = tr.rate_max + tol, tr.lbw[tr.idx_x[1]] - tol
+        ix, iu = tr.idx_x[1], tr.idx_u[0]
+        if np.any(np.diff(ix) != 1) or np.any(np.diff(iu) != 1):
+            raise ValueError("RtiSolver: X_1 and U_0 must be contiguous in w")
+        self._x1, self._u0 = slice(ix[0], ix[-1] + 1), slice(iu[0], iu[-1] + 1)
+        self._u0_max, self._x1_lb = tr.rate_max + tol, tr.lbw[ix] - tol
+        self._x1_ub = {soft: qp.ubw[ix] + tol for soft, qp in self._qps.items()}
         self._last_ref: tuple[float, float] | None = None
         self.counters = {"samples": 0, "qp_solves": 0, "rejected": 0, "rescued": 0}
         self.last_qp_stats: dict = {}
@@ -121,18 +129,17 @@ class RtiSolver:
         post.inputs[0][:] = w
         post.inputs[1][:] = p
         post()
-        return float(post.outputs[0][0]), float(np.max(np.abs(post.outputs[1][self._gap_rows])))
+        return float(post.outputs[0][0]), float(post.outputs[1][0])
 
-    def _first_input_ok(self, w: np.ndarray, ubw: np.ndarray) -> bool:
+    def _first_input_ok(self, w: np.ndarray, soft: bool) -> bool:
         """The applied input and the predicted first state F(x0, U_0) respect their hard
-        bounds (Table 1 rate and angle limits, 1e-6 tolerance); uses the last
-        :meth:`_evaluate` (``F(X_0, U_0) = X_1 + gap_0`` with ``X_0 = x0``)."""
-        tr = self.tr
-        if not np.isfinite(w).all() or (np.abs(w[tr.idx_u[0]]) > self._u0_max).any():
+        bounds (Table 1 rate and angle limits, 1e-6 tolerance) of the hard (primary) or
+        soft bound set; uses the last :meth:`_evaluate` (``F(X_0, U_0) = X_1 + gap_0`` with
+        ``X_0 = x0``)."""
+        if not np.isfinite(w).all() or (abs(w[self._u0]) > self._u0_max).any():
             return False
-        ix = tr.idx_x[1]
-        x1 = w[ix] + self._post.outputs[1][self._gap_rows[:N_CTRL_STATE]]
-        return bool(((x1 >= self._x1_lb) & (x1 <= ubw[ix] + self._tol)).all())
+        x1 = w[self._x1] + self._post.outputs[2]
+        return bool(((x1 >= self._x1_lb) & (x1 <= self._x1_ub[bool(soft)])).all())
 
     def solve(
         self,
@@ -155,7 +162,8 @@ class RtiSolver:
         tr = self.tr
         p = np.asarray(p, dtype=float).ravel()
         qp = self._qp(soft)
-        w = np.clip(np.asarray(w0, dtype=float).ravel(), tr.lbw, qp.ubw)
+        lbw, ubw = tr.lbw, qp.ubw
+        w = np.minimum(np.maximum(np.asarray(w0, dtype=float).ravel(), lbw), ubw)  # = np.clip
         ref = (float(p[Param.U_D]), float(p[Param.PSI_REF]))
         last, self._last_ref = self._last_ref, ref
         opt = self.options
@@ -177,8 +185,8 @@ class RtiSolver:
             iters += 1
             if not ok:
                 break
-            w_new = np.clip(w_new, tr.lbw, qp.ubw)
-            step = float(np.max(np.abs(w_new - w)))
+            w_new = np.minimum(np.maximum(w_new, lbw, out=w_new), ubw, out=w_new)
+            step = float(abs(w_new - w).max())
             w = w_new
             cost, defect = self._evaluate(w, p)
             if self.exact:
@@ -189,7 +197,7 @@ class RtiSolver:
                 if iters >= self.max_iter or step < opt.warm_step_tol:
                     break
         self.counters["qp_solves"] += iters
-        if ok and defect <= opt.defect_fail and self._first_input_ok(w, qp.ubw):
+        if ok and defect <= opt.defect_fail and self._first_input_ok(w, soft):
             return SolveResult(
                 w=w,
                 status=SolveStatus.OK,

@@ -29,12 +29,11 @@ static int chol_ok(int n, const double *a, double margin) {
         double d = a[j * n + j] - margin;
         for (int k = 0; k < j; ++k) d -= l[j * n + k] * l[j * n + k];
         if (!(d > 0.0)) return 0;
-        d = sqrt(d);
-        l[j * n + j] = d;
+        const double inv = 1.0 / sqrt(d);
         for (int i = j + 1; i < n; ++i) {
             double s = a[i * n + j];
             for (int k = 0; k < j; ++k) s -= l[i * n + k] * l[j * n + k];
-            l[i * n + j] = s / d;
+            l[i * n + j] = s * inv;
         }
     }
     return 1;
@@ -289,7 +288,8 @@ static void modified_cholesky(int n, double *a, double margin) {
         const double dj = fmax(fabs(c[j * n + j]), fmax(theta * theta / beta2, margin));
         d[j] = dj;
         l[j * n + j] = 1.0;
-        for (int i = j + 1; i < n; ++i) l[i * n + j] = c[i * n + j] / dj;
+        const double inv = 1.0 / dj;
+        for (int i = j + 1; i < n; ++i) l[i * n + j] = c[i * n + j] * inv;
         for (int i = j + 1; i < n; ++i) /* Schur complement of the remaining rows */
             for (int k = j + 1; k < n; ++k) c[i * n + k] -= l[i * n + j] * c[k * n + j];
     }
