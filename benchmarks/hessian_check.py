@@ -1,13 +1,19 @@
-"""Why the default RTI uses the exact Hessian: SQP from the same warm starts, close-hauled.
+"""Gauss-Newton against exact-Hessian SQP from the same warm starts, close-hauled.
+
+The default back-end (``rti``) takes Gauss-Newton steps; ``rti-exact`` takes exact-Hessian
+steps, its indefinite stage blocks made positive definite by the modified Cholesky
+factorisation (default) or by eigenvalue clipping (``convexification``). This script shows
+why the exact Hessian sails as IPOPT does where Gauss-Newton does not.
 
 Run: ``python benchmarks/hessian_check.py [--t0 1001.5] [--samples 20]``. Sails
 ``paper-comb`` with the default back-end up to ``--t0`` (leg 2, the upwind zigzag), then for
 ``--samples`` consecutive samples takes the warm start the controller would use (shifted
-plan and multipliers) and solves the same NLP three ways: IPOPT to convergence (the
-reference), 15 Gauss-Newton SQP iterations and up to 15 exact-Hessian SQP iterations (both
-through the direct HPIPM QP, stopping once a step is below 1e-6). Prints, per method, the
-largest dynamics gap left (``|F(X_k, U_k) - X_{k+1}|_inf``, mixed SI units), the objective
-relative to IPOPT's (only meaningful with a small gap) and the iterations used. No timing.
+plan and multipliers) and solves the same NLP four ways: IPOPT to convergence (the
+reference), 15 Gauss-Newton SQP iterations and up to 15 exact-Hessian SQP iterations with
+each convexification (all through the direct HPIPM QP, stopping once a step is below 1e-6).
+Prints, per method, the largest dynamics gap left (``|F(X_k, U_k) - X_{k+1}|_inf``, mixed SI
+units), the objective relative to IPOPT's (only meaningful with a small gap) and the
+iterations used. No timing.
 """
 
 from __future__ import annotations
@@ -21,7 +27,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from sailnmpc.control.nmpc.options import Fallback, Hessian, RtiOptions  # noqa: E402
+from sailnmpc.control.nmpc.options import (  # noqa: E402
+    Convexification,
+    Fallback,
+    Hessian,
+    RtiOptions,
+)
 from sailnmpc.control.nmpc.rti import RtiSolver  # noqa: E402
 from sailnmpc.control.nmpc.solvers import IpoptSolver  # noqa: E402
 from sailnmpc.core.status import SolveStatus  # noqa: E402
@@ -39,18 +50,21 @@ def main() -> None:
     ctrl = getattr(outer, "inner", outer)
     tr = ctrl.transcription
     ipopt = IpoptSolver(tr, ctrl.options.ipopt)
+    methods = {"gauss-newton": (Hessian.GAUSS_NEWTON, Convexification.MODIFIED_CHOLESKY)}
+    methods.update({f"exact/{c.value}": (Hessian.EXACT, c) for c in Convexification})
     sqp = {
-        h.value: RtiSolver(
+        name: RtiSolver(
             tr,
             RtiOptions(
                 hessian=h,
+                convexification=c,
                 iterations=15,
                 warm_step_tol=1e-6,
                 defect_tol=1e-9,
                 fallback=Fallback.NONE,
             ),
         )
-        for h in Hessian
+        for name, (h, c) in methods.items()
     }
     plant, dt = setup.plant, setup.sample_time_s
     x = np.array(setup.initial_state, dtype=float)
@@ -79,7 +93,7 @@ def main() -> None:
     for h, r in rows.items():
         a = np.array(r)
         print(
-            f"  {h:12s}: samples {len(a)}, dynamics gap median {np.median(a[:, 0]):.1e} "
+            f"  {h:24s}: samples {len(a)}, dynamics gap median {np.median(a[:, 0]):.1e} "
             f"max {a[:, 0].max():.1e}; cost vs IPOPT median {np.median(a[:, 1]):+.1e} "
             f"[{a[:, 1].min():+.1e}, {a[:, 1].max():+.1e}]; iterations median "
             f"{np.median(a[:, 2]):.0f}"

@@ -39,6 +39,7 @@ the shared closed-loop helpers in ``common``, do-mpc in ``dompc_worker``, acados
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import platform
@@ -102,7 +103,8 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
         Simulated span (s).
     backend : str
         ``ipopt``, ``rti`` (the default back-end), ``rti-exact`` / ``rti-exact-N`` (exact
-        Hessian, 1 / N SQP iterations per sample), ``opti``, or a comparison point (``do-mpc``,
+        Hessian, modified Cholesky, 1 / N SQP iterations per sample), ``rti-exact-eigen-clip``
+        (eigenvalue clipping instead), ``opti``, or a comparison point (``do-mpc``,
         ``acados``, ...).
     client : WorkerClient or LocalClient, optional
         The solver client of a comparison point (required for those).
@@ -113,7 +115,7 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
         Solve times, loop time, closed-loop cost, violations, non-ok samples and tracking.
     """
     from sailnmpc.analysis.metrics import constraint_violations, leg_metrics
-    from sailnmpc.control.nmpc.options import Hessian, RtiOptions
+    from sailnmpc.control.nmpc.options import Convexification, SolverOptions
     from sailnmpc.control.nmpc.rti import RtiSolver
     from sailnmpc.control.nmpc.solvers import IpoptSolver
     from sailnmpc.scenarios.build import limits
@@ -126,9 +128,14 @@ def run(scenario: str, duration: float, backend: str, client=None) -> Run:
     replacement = None
     if backend == "rti":
         ctrl.solver = RtiSolver(tr, ipopt=ctrl.options.ipopt)
-    elif backend.startswith("rti-exact"):  # exact Hessian: "rti-exact" (1 iteration), "-N"
-        iters = int(backend.removeprefix("rti-exact").lstrip("-") or 1)
-        rti = RtiOptions(hessian=Hessian.EXACT, iterations=iters)
+    elif backend.startswith("rti-exact"):  # "rti-exact[-eigen-clip][-N]" (N iterations)
+        rest = backend.removeprefix("rti-exact")
+        rti = SolverOptions.named("rti-exact").rti
+        if rest.startswith("-eigen-clip"):
+            rti = dataclasses.replace(rti, convexification=Convexification.EIGEN_CLIP)
+            rest = rest.removeprefix("-eigen-clip")
+        if rest:
+            rti = dataclasses.replace(rti, iterations=int(rest.lstrip("-")))
         ctrl.solver = RtiSolver(tr, rti, ipopt=ctrl.options.ipopt)
     elif backend == "ipopt":
         ctrl.solver = IpoptSolver(tr, ctrl.options.ipopt)
@@ -304,7 +311,8 @@ def main() -> None:
     t_start = time.perf_counter()
     for scenario, duration in cases_def:
         tr = transcription(scenario)
-        runs = [run(scenario, duration, b) for b in ("ipopt", "rti", "rti-exact", "rti-exact-3")]
+        names = ("ipopt", "rti", "rti-exact", "rti-exact-eigen-clip", "rti-exact-3")
+        runs = [run(scenario, duration, b) for b in names]
         if scenario == "paper-constant-wind":
             runs.append(run(scenario, min(args.opti_s, duration), "opti"))
         points = [
