@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from sailnmpc.analysis.metrics import constraint_violations
-from sailnmpc.control.nmpc.options import Fallback, Hessian, QpSolver, RtiOptions
+from sailnmpc.control.nmpc.options import (
+    Convexification,
+    Fallback,
+    Hessian,
+    QpSolver,
+    RtiOptions,
+)
 from sailnmpc.control.nmpc.problem import Param
 from sailnmpc.control.nmpc.rti import RtiSolver
 from sailnmpc.control.nmpc.solvers import IpoptSolver
@@ -132,7 +139,13 @@ def test_applied_inputs_respect_table1(runs):
 
 @pytest.mark.parametrize(
     ("qp_solver", "tol"),
-    [("qrqp", 1e-5), ("hpipm", 5e-2), ("hpipm-exact", 1e-1), ("conic-hpipm", 5e-3)],
+    [
+        ("qrqp", 1e-5),
+        ("hpipm", 5e-2),
+        ("hpipm-exact", 1e-1),
+        ("hpipm-exact-eigen-clip", 1e-1),
+        ("conic-hpipm", 5e-3),
+    ],
 )
 def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
     """One RTI step from the converged IPOPT solution stays there (the proximal term
@@ -143,9 +156,12 @@ def test_fixed_point_is_the_ipopt_solution(first_sample, qp_solver, tol):
     tr, p, w0 = first_sample
     ref = IpoptSolver(tr).solve(p, w0)
     assert ref.success
-    hessian = Hessian.EXACT if qp_solver.endswith("-exact") else Hessian.GAUSS_NEWTON
-    qp = QpSolver(qp_solver.removesuffix("-exact"))
-    rti = RtiSolver(tr, RtiOptions(qp_solver=qp, fallback=Fallback.NONE, hessian=hessian))
+    name, _, convex = qp_solver.partition("-exact")
+    hessian = Hessian.EXACT if "-exact" in qp_solver else Hessian.GAUSS_NEWTON
+    opt = RtiOptions(qp_solver=QpSolver(name), fallback=Fallback.NONE, hessian=hessian)
+    if convex:
+        opt = dataclasses.replace(opt, convexification=Convexification(convex.lstrip("-")))
+    rti = RtiSolver(tr, opt)
     res = rti.solve(p, ref.w, lam_g0=ref.lam_g)
     assert res.status is SolveStatus.OK and res.iterations == 1
     assert np.max(np.abs(res.w - ref.w)) < tol
