@@ -220,6 +220,34 @@ def test_stage_blocks_clip_eigenvalues():
     assert np.allclose(again, buf, atol=1e-12)
 
 
+def _layout(n_u: list[int], n_x: list[int]) -> tuple[dict, int]:
+    """Offsets of the R, S, Q blocks of each stage in one buffer, and its size."""
+    offsets: dict = {"R": [], "S": [], "Q": []}
+    pos = 0
+    for nu, nx in zip(n_u, n_x, strict=True):
+        for name, size in (("R", nu * nu), ("S", nu * nx), ("Q", nx * nx)):
+            offsets[name].append(pos)
+            pos += size
+    return offsets, pos
+
+
+def _write(buf: np.ndarray, offsets: dict, nu: int, nx: int, k: int, h: np.ndarray) -> None:
+    """Stage ``k``'s block ``h = [R S; S' Q]`` into ``buf`` (column-major)."""
+    buf[offsets["R"][k] : offsets["R"][k] + nu * nu] = h[:nu, :nu].ravel(order="F")
+    buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
+    buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
+
+
+def _read(buf: np.ndarray, offsets: dict, nu: int, nx: int, k: int) -> np.ndarray:
+    """Stage ``k``'s block ``[R S; S' Q]`` from ``buf``."""
+    h = np.zeros((nu + nx, nu + nx))
+    h[:nu, :nu] = buf[offsets["R"][k] : offsets["R"][k] + nu * nu].reshape(nu, nu, order="F")
+    h[:nu, nu:] = buf[offsets["S"][k] : offsets["S"][k] + nu * nx].reshape(nu, nx, order="F")
+    h[nu:, :nu] = h[:nu, nu:].T
+    h[nu:, nu:] = buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx].reshape(nx, nx, order="F")
+    return h
+
+
 @pytest.mark.parametrize("compiled", [True, False])
 def test_stage_blocks_modified_cholesky(compiled):
     """Modified Cholesky (Gill, Murray, Wright): [[1, 2], [2, 1]] (eigenvalues 3, -1) becomes
@@ -232,27 +260,14 @@ def test_stage_blocks_modified_cholesky(compiled):
     a = rng.normal(size=(6, 6))
     blocks_in = [np.array([[1.0, 2.0], [2.0, 1.0]]), a + a.T, a @ a.T + np.eye(6)]
     n_u, n_x = [0, 2, 2], [2, 4, 4]
-    offsets, pos = {"R": [], "S": [], "Q": []}, 0
-    for nu, nx in zip(n_u, n_x, strict=True):
-        for name, size in (("R", nu * nu), ("S", nu * nx), ("Q", nx * nx)):
-            offsets[name].append(pos)
-            pos += size
-    buf = np.zeros(pos)
+    offsets, size = _layout(n_u, n_x)
+    buf = np.zeros(size)
 
     def block(b: np.ndarray, k: int) -> np.ndarray:
-        nu, nx = n_u[k], n_x[k]
-        h = np.zeros((nu + nx, nu + nx))
-        h[:nu, :nu] = b[offsets["R"][k] : offsets["R"][k] + nu * nu].reshape(nu, nu, order="F")
-        h[:nu, nu:] = b[offsets["S"][k] : offsets["S"][k] + nu * nx].reshape(nu, nx, order="F")
-        h[nu:, :nu] = h[:nu, nu:].T
-        h[nu:, nu:] = b[offsets["Q"][k] : offsets["Q"][k] + nx * nx].reshape(nx, nx, order="F")
-        return h
+        return _read(b, offsets, n_u[k], n_x[k], k)
 
     for k, h in enumerate(blocks_in):
-        nu, nx = n_u[k], n_x[k]
-        buf[offsets["R"][k] : offsets["R"][k] + nu * nu] = h[:nu, :nu].ravel(order="F")
-        buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
-        buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
+        _write(buf, offsets, n_u[k], n_x[k], k, h)
     method = Convexification.MODIFIED_CHOLESKY
     blocks = StageBlocks(offsets, n_u, n_x, 1e-6, compiled, method=method)
     if compiled and not blocks.is_compiled:
@@ -279,12 +294,8 @@ def test_compiled_stage_clip_matches_numpy(seed, method):
 
     rng = np.random.default_rng(seed)
     n_u, n_x = [2] * 6 + [0], [0] + [8] * 6
-    offsets, pos = {"R": [], "S": [], "Q": []}, 0
-    for nu, nx in zip(n_u, n_x, strict=True):
-        for name, size in (("R", nu * nu), ("S", nu * nx), ("Q", nx * nx)):
-            offsets[name].append(pos)
-            pos += size
-    buf = np.zeros(pos)
+    offsets, size = _layout(n_u, n_x)
+    buf = np.zeros(size)
     for k, (nu, nx) in enumerate(zip(n_u, n_x, strict=True)):
         a = rng.normal(size=(nu + nx, nu + nx))
         h = [a + a.T, a @ a.T + np.eye(nu + nx)][k % 2]
@@ -294,9 +305,7 @@ def test_compiled_stage_clip_matches_numpy(seed, method):
         if k == 5:  # eigenvalue -1 twice
             v, _ = np.linalg.qr(a)
             h = v @ np.diag([-1.0, -1.0, *np.linspace(0.5, 3.0, nu + nx - 2)]) @ v.T
-        buf[offsets["R"][k] : offsets["R"][k] + nu * nu] = h[:nu, :nu].ravel(order="F")
-        buf[offsets["S"][k] : offsets["S"][k] + nu * nx] = h[:nu, nu:].ravel(order="F")
-        buf[offsets["Q"][k] : offsets["Q"][k] + nx * nx] = h[nu:, nu:].ravel(order="F")
+        _write(buf, offsets, nu, nx, k, h)
     fast = StageBlocks(offsets, n_u, n_x, 1e-6, method=method)
     ref = StageBlocks(offsets, n_u, n_x, 1e-6, False, method=method)
     if not fast.is_compiled:
