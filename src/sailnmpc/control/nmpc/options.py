@@ -27,7 +27,8 @@ class Backend(StrEnum):
 
 class Hessian(StrEnum):
     """Hessian of the RTI's QP: Gauss-Newton ``2 J_r' J_r``, or the exact Hessian of the
-    Lagrangian (stage blocks eigenvalue-clipped in compiled C, :mod:`~.convexify`)."""
+    Lagrangian (indefinite stage blocks made positive definite in compiled C,
+    :class:`Convexification`, :mod:`~.convexify`)."""
 
     GAUSS_NEWTON = "gauss-newton"
     EXACT = "exact"
