@@ -56,16 +56,8 @@ from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.core.angles import wrap_angle
 from sailnmpc.core.state import S
 from sailnmpc.core.types import CurrentSample, Reference
-from sailnmpc.model.dynamics import apparent_wind
+from sailnmpc.model.dynamics import FloatMath, apparent_wind, forces
 from sailnmpc.model.params import BoatParams
-
-
-class _FloatMath:
-    """Math namespace of :func:`~sailnmpc.model.dynamics.apparent_wind` for plain floats."""
-
-    sin = staticmethod(math.sin)
-    cos = staticmethod(math.cos)
-    sqrt = staticmethod(math.sqrt)
 
 
 def _current(current: CurrentSample | None) -> tuple[float, float] | None:
@@ -83,7 +75,7 @@ def apparent_wind_angle(
     (in the current, None: none)."""
     u, v, p, r, phi, psi = (float(state[i]) for i in (S.U, S.V, S.P, S.R, S.PHI, S.PSI))
     cur = _current(current)
-    a_x, a_y = apparent_wind(_FloatMath, (u, v, p, r), phi, psi, wind_speed, wind_from, bp, cur)
+    a_x, a_y = apparent_wind(FloatMath, (u, v, p, r), phi, psi, wind_speed, wind_from, bp, cur)
     return math.atan2(a_y, a_x)
 
 
@@ -98,7 +90,7 @@ def steady_apparent_wind_angle(
     """Apparent-wind angle ``beta`` (rad) of steady, upright sailing at ``heading_rad`` and
     surge speed ``u_mps`` (no sway, roll or turn; :func:`apparent_wind` with those values)."""
     a_x, a_y = apparent_wind(
-        _FloatMath,
+        FloatMath,
         (u_mps, 0.0, 0.0, 0.0),
         0.0,
         heading_rad,
@@ -108,6 +100,36 @@ def steady_apparent_wind_angle(
         _current(current),
     )
     return math.atan2(a_y, a_x)
+
+
+def steady_surge_force(
+    heading_rad: float,
+    u_mps: float,
+    sail_rad: float,
+    wind_speed: float,
+    wind_from: float,
+    bp: BoatParams,
+    current: CurrentSample | None = None,
+) -> float:
+    """Surge force (N) on the boat sailing steadily and upright at ``heading_rad`` and surge
+    speed ``u_mps`` through the water with the wing at ``sail_rad``: :func:`forces` with no
+    sway, roll or turn and the rudder amidships (the approximation of
+    :func:`steady_apparent_wind_angle`). Positive: that trim drives the boat faster than
+    ``u_mps``; the hull resistance grows faster with speed than the drive, so its sign says
+    on which side of ``u_mps`` the trim's steady speed lies."""
+    f = forces(
+        FloatMath,
+        (u_mps, 0.0, 0.0, 0.0),
+        0.0,
+        heading_rad,
+        sail_rad,
+        0.0,
+        wind_speed,
+        wind_from,
+        bp,
+        _current(current),
+    )
+    return float(f.surge)
 
 
 class Phase(IntEnum):
@@ -182,36 +204,73 @@ class SailSide:
         self._poor_s = 0.0
         self._goal = 0.0
 
+    def _trim_speed(
+        self,
+        ref: Reference,
+        sail_rad: float,
+        sign: int,
+        wind: tuple[float, float],
+        current: CurrentSample | None,
+    ) -> bool:
+        """Whether the wing at ``sail_rad`` holds the boat more than ``trim_speed_mps`` above
+        (``sign`` +1) or below (-1) the commanded speed in steady sailing on the commanded
+        course (:func:`steady_surge_force` at ``u_d +- trim_speed_mps``). A speed miss the
+        trim would not keep (the boat still slowing after a start or a turn, a speed
+        reference the guidance has just changed, the current's part of it) is not the
+        wing's."""
+        u = max(ref.u_mps + sign * self.settings.trim_speed_mps, 0.0)
+        f = steady_surge_force(ref.psi_rad, u, sail_rad, wind[0], wind[1], self.boat, current)
+        return sign * f > 0.0
+
     def _branch_goal(
-        self, state: np.ndarray, ref: Reference, beta_ref: float, lee: int, same_side: bool
+        self,
+        state: np.ndarray,
+        ref: Reference,
+        beta_ref: float,
+        lee: int,
+        same_side: bool,
+        wind: tuple[float, float],
+        current: CurrentSample | None,
     ) -> tuple[bool, float]:
         """``(missed, goal)``: whether the boat misses its set-point (on the commanded side,
         not in the middle of a turn), and where to move a wing that sits on the centreline
         branch (or at the leeward stop with too much drive) meanwhile; NaN if it does not.
 
-        At a speed below the polar's the steady trims form two branches (spec section 3):
-        near the apparent-wind line ``f = beta mod pi`` (small normal force, little heel and
-        yaw) and near the centreline (a large normal force whose heel and yaw moment the
-        rudder has to hold). The goal is the middle of the eased branch: between ``f`` and
-        the thrust maximum ``beta / 2`` forward of the beam; aft of it, where ``f`` lies on
-        the windward side, between ``f`` and the windward stop (which drives the boat up to
-        ``-2 cos(beta)``; a boat too slow there is the trap of :meth:`__call__`).
+        A speed miss counts only where the present trim keeps it (:meth:`_trim_speed`). At
+        a speed below the polar's the steady trims form two branches (spec section 3): near
+        the apparent-wind line ``f = beta mod pi`` (small normal force, little heel and yaw)
+        and near the centreline (a large normal force whose heel and yaw moment the rudder
+        has to hold). The goal is the middle of the eased branch: between ``f`` and the
+        thrust maximum ``beta / 2`` forward of the beam. Aft of it ``f`` lies on the
+        windward side, and the least drive on the leeward side is at the stop
+        (``-2 cos(beta)``, nothing at the beam): where that stop still drives the boat
+        beyond the commanded speed, between ``f`` and the windward stop (reached through the
+        centreline; a boat too slow there is the trap of :meth:`__call__`), otherwise
+        between the thrust maximum and the leeward stop.
         """
         s = self.settings
         herr = abs(wrap_angle(float(state[S.PSI]) - ref.psi_rad))
         du = float(state[S.U]) - ref.u_mps
-        poor = herr > s.trim_heading_rad or abs(du) > s.trim_speed_mps
+        ds = float(state[S.DS])
+        sign = 1 if du > 0.0 else -1
+        poor = herr > s.trim_heading_rad or (
+            abs(du) > s.trim_speed_mps and self._trim_speed(ref, ds, sign, wind, current)
+        )
         if not (same_side and poor and herr <= s.trim_max_heading_rad):
             return False, math.nan
-        x = lee * float(state[S.DS])  # > 0: leeward of the centreline
+        x = lee * ds  # > 0: leeward of the centreline
         half = 0.5 * abs(beta_ref)  # thrust maximum, leeward
         if abs(beta_ref) <= 0.5 * math.pi:  # forward of the beam: f = beta, leeward
             feather = abs(beta_ref)
             return True, (lee * 0.5 * (feather + half) if x < 0.75 * half else math.nan)
         feather = math.pi - abs(beta_ref)  # aft of the beam: f on the windward side
-        if x > -feather:  # centreline branch, or the leeward stop with too much drive
+        if x <= -feather:  # on the windward eased branch already
+            return True, math.nan
+        if self._trim_speed(ref, lee * self.sail_max_rad, 1, wind, current):
+            # the leeward stop over-drives: the eased branch is the windward one
             return True, -lee * 0.5 * (feather + self.sail_max_rad)
-        return True, math.nan
+        stop = self.sail_max_rad
+        return True, (lee * 0.5 * (half + stop) if x < 0.75 * half else math.nan)
 
     @staticmethod
     def _held_leeward(beta: float, lee: int) -> float:
@@ -277,7 +336,9 @@ class SailSide:
                 self._enter(Phase.RETURN)
                 return SailPlan(s.return_weight, self._held_leeward(beta, lee))
             self._trap_s = self._trap_s + self.dt if trapped else 0.0
-            missed, goal = self._branch_goal(state, ref, beta_ref, lee, same_side)
+            missed, goal = self._branch_goal(
+                state, ref, beta_ref, lee, same_side, (wind_speed, wind_from), current
+            )
             # time on the centreline branch while the set-point is missed, counted down (not
             # reset) while the wing wanders off the branch: a wing that plays about the
             # branch's edge (the NMPC trims every sample) is caught as well
@@ -307,6 +368,12 @@ class SailSide:
             self._enter(Phase.IDLE)
             return IDLE
         if self.phase == Phase.TRIM:  # (the wing's yaw moment may swing the boat meanwhile)
+            if lee * self._goal < 0.0 and abs(beta_ref) <= 0.5 * math.pi:
+                # a windward goal (aft of the beam) for a course now forward of it: there
+                # the windward stop drives nothing (the trap); start the count again
+                self._poor_s = 0.0
+                self._enter(Phase.IDLE)
+                return IDLE
             if abs(ds - self._goal) > s.trim_release_rad:
                 # through the centreline on the run-off heading, as in a crossing
                 if not (ds * self._goal < 0.0 and s.run_twa_rad > 0.0):
