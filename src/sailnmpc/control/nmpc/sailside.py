@@ -37,9 +37,13 @@ at ``psi_d``, ``u_d``) unless said.
   than ``guard_rad`` to windward (eased there on a broad reach).
 * **Eased branch** (IDLE -> TRIM): below the polar speed the steady trims form two branches
   (spec section 3), near the apparent-wind line and near the centreline; a wing on the
-  centreline branch (or at the leeward stop with too much drive) while the heading or the
-  speed misses its set-point for ``trim_confirm_s`` is pulled to the eased branch
-  (:meth:`SailSide._branch_goal`).
+  centreline branch (or, aft of the beam, at the leeward stop while that stop over-drives
+  the boat) while the heading or the speed misses its set-point for ``trim_confirm_s`` is
+  pulled to the eased branch (:meth:`SailSide._branch_goal`). The speed is judged against
+  the model: a miss counts only where the present wing would keep it in steady sailing on
+  the commanded course (:func:`steady_surge_force`), not one the boat is still losing after
+  a start or a turn, nor one the current or a new guidance speed makes. A windward goal
+  ends when the course comes forward of the beam (where the windward stop is the trap).
 
 A new course on the other side of the wind ends any phase; so does ``timeout_s``.
 """
@@ -211,14 +215,14 @@ class SailSide:
         sign: int,
         wind: tuple[float, float],
         current: CurrentSample | None,
+        margin_mps: float,
     ) -> bool:
-        """Whether the wing at ``sail_rad`` holds the boat more than ``trim_speed_mps`` above
+        """Whether the wing at ``sail_rad`` holds the boat more than ``margin_mps`` above
         (``sign`` +1) or below (-1) the commanded speed in steady sailing on the commanded
-        course (:func:`steady_surge_force` at ``u_d +- trim_speed_mps``). A speed miss the
-        trim would not keep (the boat still slowing after a start or a turn, a speed
-        reference the guidance has just changed, the current's part of it) is not the
-        wing's."""
-        u = max(ref.u_mps + sign * self.settings.trim_speed_mps, 0.0)
+        course (:func:`steady_surge_force` at ``u_d +- margin_mps``). A speed miss the trim
+        would not keep (the boat still slowing after a start or a turn, a speed reference
+        the guidance has just changed, the current's part of it) is not the wing's."""
+        u = max(ref.u_mps + sign * margin_mps, 0.0)
         f = steady_surge_force(ref.psi_rad, u, sail_rad, wind[0], wind[1], self.boat, current)
         return sign * f > 0.0
 
@@ -244,17 +248,18 @@ class SailSide:
         thrust maximum ``beta / 2`` forward of the beam. Aft of it ``f`` lies on the
         windward side, and the least drive on the leeward side is at the stop
         (``-2 cos(beta)``, nothing at the beam): where that stop still drives the boat
-        beyond the commanded speed, between ``f`` and the windward stop (reached through the
-        centreline; a boat too slow there is the trap of :meth:`__call__`), otherwise
-        between the thrust maximum and the leeward stop.
+        ``cross_speed_mps`` beyond the commanded speed, between ``f`` and the windward stop
+        (reached through the centreline, a run-off; a boat too slow there is the trap of
+        :meth:`__call__`), otherwise between the thrust maximum and the leeward stop.
         """
         s = self.settings
         herr = abs(wrap_angle(float(state[S.PSI]) - ref.psi_rad))
         du = float(state[S.U]) - ref.u_mps
         ds = float(state[S.DS])
         sign = 1 if du > 0.0 else -1
+        tol = s.trim_speed_mps
         poor = herr > s.trim_heading_rad or (
-            abs(du) > s.trim_speed_mps and self._trim_speed(ref, ds, sign, wind, current)
+            abs(du) > tol and self._trim_speed(ref, ds, sign, wind, current, tol)
         )
         if not (same_side and poor and herr <= s.trim_max_heading_rad):
             return False, math.nan
@@ -266,10 +271,11 @@ class SailSide:
         feather = math.pi - abs(beta_ref)  # aft of the beam: f on the windward side
         if x <= -feather:  # on the windward eased branch already
             return True, math.nan
-        if self._trim_speed(ref, lee * self.sail_max_rad, 1, wind, current):
-            # the leeward stop over-drives: the eased branch is the windward one
-            return True, -lee * 0.5 * (feather + self.sail_max_rad)
         stop = self.sail_max_rad
+        if self._trim_speed(ref, lee * stop, 1, wind, current, s.cross_speed_mps):
+            # even the leeward stop drives the boat well beyond u_d: the eased trims of u_d
+            # are on the windward branch, worth the crossing
+            return True, -lee * 0.5 * (feather + stop)
         return True, (lee * 0.5 * (half + stop) if x < 0.75 * half else math.nan)
 
     @staticmethod

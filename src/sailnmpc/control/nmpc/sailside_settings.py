@@ -51,7 +51,14 @@ class SailSideSettings:
     trim_heading_rad, trim_speed_mps : float
         A heading error (rad) or speed error (m/s) above these for ``trim_confirm_s`` with
         the wing on the centreline branch moves it to the eased branch (see
-        :meth:`SailSide._branch_goal`).
+        :meth:`SailSide._branch_goal`); a speed error only where the present wing would
+        keep it in steady sailing on the commanded course.
+    cross_speed_mps : float
+        Aft of the beam a wing that misses the set-point is sent across to the windward
+        eased branch only when even the leeward stop holds the boat this much (m/s) above
+        the commanded speed in steady sailing (the crossing costs a run-off; a smaller
+        excess is left to the speed law of the guidance, which asks no straight leg for less
+        than that speed); otherwise it is eased towards the leeward stop.
     trim_confirm_s : float
         How long (s) that must persist (net of the time the wing spends off the branch
         meanwhile: the count goes down, not back to 0, while it is off).
@@ -76,6 +83,7 @@ class SailSideSettings:
     guard_rad: float = setting(math.radians(40.0), ge=0.0)
     trim_heading_rad: float = setting(math.radians(1.5), ge=0.0)
     trim_speed_mps: float = setting(0.1, ge=0.0)
+    cross_speed_mps: float = setting(0.3, ge=0.0)
     trim_confirm_s: float = setting(8.0, ge=0.0)
     trim_max_heading_rad: float = setting(math.radians(20.0), ge=0.0)
     trim_release_rad: float = setting(math.radians(10.0), ge=0.0)
