@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from sailnmpc.api import load_scenario, simulate_scenario
+from sailnmpc.api import load_scenario, simulate_scenario, summarize
 from sailnmpc.campaign.edit import apply_overrides
 from sailnmpc.control.nmpc.sailside import (
     Phase,
@@ -107,24 +107,39 @@ def test_over_driven_leeward_stop_moves_the_wing_to_the_windward_eased_branch() 
     assert math.isinf(t)
 
 
+def _comb_in_current(towards_deg: float, seed: int, duration_s: float | None = None):
+    scen, base = load_scenario("paper-comb")
+    edits = {
+        "scenario.seed": seed,
+        "current.kind": "constant",
+        "current.speed_mps": 0.2,
+        "current.towards_deg": towards_deg,
+        "guidance.target_fraction": 0.9,
+    }
+    if duration_s is not None:
+        edits["scenario.duration_s"] = duration_s
+    scen = apply_overrides(scen, edits, "test")
+    return scen, simulate_scenario(scen, base)
+
+
 def test_comb_start_in_a_current_joins_leg_one_without_a_sail_side_move() -> None:
     """The first 60 s of the comb (bow to the wind, wing at 0) in 0.2 m/s towards 315 deg,
     wind seed 1: the supervisor never acts while the guidance turns the boat onto its first
     leg, and the boat is on the line (within 2 m) at the end."""
-    scen, base = load_scenario("paper-comb")
-    scen = apply_overrides(
-        scen,
-        {
-            "scenario.duration_s": 60.0,
-            "scenario.seed": 1,
-            "current.kind": "constant",
-            "current.speed_mps": 0.2,
-            "current.towards_deg": 315.0,
-            "guidance.target_fraction": 0.9,
-        },
-        "test",
-    )
-    res = simulate_scenario(scen, base)
+    _, res = _comb_in_current(315.0, 1, 60.0)
     side = res.extra["setup"].controller.sail_side
     assert side.crossings == 0
     assert abs(res["y_e_m"][-1]) < 2.0
+
+
+@pytest.mark.slow
+def test_full_comb_in_a_current_towards_45_deg_meets_table_9() -> None:
+    """The whole comb in 0.2 m/s towards 45 deg, wind seed 3 (leg-1 mean D 59 m when the
+    supervisor's trim trigger took the join's speed miss for the wing's): every bar of the
+    paper's Table 9, and no sail-side move."""
+    scen, res = _comb_in_current(45.0, 3)
+    legs = summarize(scen, res)["metrics"]["legs"]
+    assert legs[0]["D_mean_m"] <= 0.72 and legs[2]["D_mean_m"] <= 0.56
+    assert legs[1]["y_e_max_m"] <= 12.8
+    assert legs[1]["x_e_settled_mean_m"] <= 1.75 and legs[1]["x_e_settled_max_m"] <= 3.28
+    assert res.extra["setup"].controller.sail_side.crossings == 0
