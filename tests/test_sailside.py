@@ -12,11 +12,8 @@ import numpy as np
 import pytest
 
 from sailnmpc.api import simulate_scenario
-from sailnmpc.control.nmpc.sailside import (
-    SailSide,
-    apparent_wind_angle,
-    steady_apparent_wind_angle,
-)
+from sailnmpc.control.nmpc.sail_steady import apparent_wind_angle, steady_apparent_wind_angle
+from sailnmpc.control.nmpc.sailside import SailSide
 from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.core.state import N_SIM_STATE, S
 from sailnmpc.core.types import Reference

@@ -12,12 +12,8 @@ import pytest
 
 from sailnmpc.api import load_scenario, simulate_scenario, summarize
 from sailnmpc.campaign.edit import apply_overrides
-from sailnmpc.control.nmpc.sailside import (
-    Phase,
-    SailSide,
-    steady_apparent_wind_angle,
-    steady_surge_force,
-)
+from sailnmpc.control.nmpc.sail_steady import steady_apparent_wind_angle, steady_surge_force
+from sailnmpc.control.nmpc.sailside import Phase, SailSide
 from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.core.state import N_SIM_STATE, S
 from sailnmpc.core.types import CurrentSample, Reference
