@@ -30,14 +30,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from sailnmpc.analysis.heel_bound import least_peak_roll  # noqa: E402
+from sailnmpc.analysis.heel_bound import EASES, least_peak_roll  # noqa: E402
 from sailnmpc.api import simulate_scenario  # noqa: E402
 from sailnmpc.core.state import N_SIM_STATE, S  # noqa: E402
 from sailnmpc.core.types import WindSample  # noqa: E402
 from sailnmpc.model.params import BOAT_PRESETS, Limits, PlantConfig  # noqa: E402
 from sailnmpc.scenarios.schema import parse_scenario  # noqa: E402
-
-MOVES = tuple(itertools.product((90.0, -90.0), (-30.0, 0.0, 30.0)))
 
 
 def open_loop_run(
@@ -96,7 +94,7 @@ def main() -> None:
     for ws, heading, seed in itertools.product(args.wind_speed, args.heading, seeds):
         case = f"{args.wind} wind {ws:4.1f} m/s (seed {seed}), heading {heading:3.0f}"
         best = 180.0
-        for sail, rudder in MOVES:
+        for sail, rudder in (tuple(map(math.degrees, move)) for move in EASES):
             peak, t = peak_roll_deg(open_loop_run(ws, sail, rudder, heading, args.wind, seed))
             best = min(best, peak)
             print(f"{case}, wing -> {sail:+3.0f}, rudder -> {rudder:+3.0f}: "
