@@ -32,7 +32,8 @@ import numpy as np
 from sailnmpc.control.nmpc.options import Backend, SolverOptions
 from sailnmpc.control.nmpc.problem import NmpcProblem, NogoResume
 from sailnmpc.control.nmpc.rti import RtiSolver
-from sailnmpc.control.nmpc.sailside import IDLE, SailSide, apparent_wind_angle
+from sailnmpc.control.nmpc.sail_steady import apparent_wind_angle
+from sailnmpc.control.nmpc.sailside import IDLE, SailSide
 from sailnmpc.control.nmpc.sailside_settings import SailSideSettings
 from sailnmpc.control.nmpc.solvers import IpoptSolver, NmpcSolver, SolveResult
 from sailnmpc.control.nmpc.transcription import Transcription

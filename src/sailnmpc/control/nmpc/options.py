@@ -218,9 +218,13 @@ class RtiOptions:
     codegen: bool = setting(True)
 
     def __post_init__(self) -> None:
-        kinds: dict[str, type[StrEnum]] = {"hessian": Hessian, "fallback": Fallback}
-        kinds.update(convexification=Convexification, qp_solver=QpSolver)
-        for name, kind in kinds.items():
+        kinds: tuple[tuple[str, type[StrEnum]], ...] = (
+            ("hessian", Hessian),
+            ("convexification", Convexification),
+            ("qp_solver", QpSolver),
+            ("fallback", Fallback),
+        )
+        for name, kind in kinds:
             object.__setattr__(self, name, kind(getattr(self, name)))
         if self.hessian is Hessian.EXACT and self.qp_solver is not QpSolver.HPIPM:
             raise ValueError("hessian = 'exact' needs qp_solver = 'hpipm'")
