@@ -93,6 +93,7 @@ class StageBlocks:
         self._src = np.where(self._pad, 0, src)
         self._eye = np.broadcast_to(np.eye(m), src.shape)
         self._diag = np.eye(m, dtype=bool)
+        self._live = ~self._pad.all(axis=2)  # the rows of each stage that are not padding
         # write back each buffer entry once (R, Q full; S from its upper-right copy)
         keep = ~self._pad
         for k, nu in enumerate(n_u):
@@ -125,8 +126,8 @@ class StageBlocks:
         if not np.isfinite(h).all():  # leave it to the QP solver to fail cleanly
             return 0
         # rows without off-diagonal entries: clipped on their diagonal, identity below
-        coupled = (np.where(self._diag, 0.0, h) != 0.0).any(axis=2) & ~self._pad.all(axis=2)
-        lone = ~coupled & ~self._pad.all(axis=2)
+        coupled = (np.where(self._diag, 0.0, h) != 0.0).any(axis=2) & self._live
+        lone = ~coupled & self._live
         diag = np.einsum("kii->ki", h)
         low_lone = lone & (diag < self.margin)
         both = coupled[:, :, None] & coupled[:, None, :]
